@@ -1,0 +1,17 @@
+"""dipe: a reproducible replication of DiPE (Jiang et al., IEEE Sensors Journal).
+
+Import rule (who may import whom; keep to it):
+
+- ``dipe.config``, ``dipe.io``: depend on nothing of the project.
+- ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
+  project but each other (``masks`` may use ``photometric``).
+- ``dipe.objective``: the above. ``dipe.nets``: nothing of the project but ``dipe.io``.
+- ``dipe.data``: ``config``, ``io``, ``geometry``. ``dipe.synthetic``: ``config``, ``io``,
+  ``geometry`` (it writes the formats that ``dipe.data`` reads, without importing the readers).
+- ``dipe.evaluate`` (re-exported as ``dipe.metrics``): ``config``, ``io``, ``data``, ``nets``,
+  ``geometry``.
+- ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
+- ``dipe.cli``: everything, imported lazily per subcommand.
+"""
+
+__version__ = "0.1.0"

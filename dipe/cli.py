@@ -1,0 +1,62 @@
+"""``python -m dipe <command>``: the command line.
+
+Each subcommand lives in the module that owns its concern and provides two functions,
+``add_arguments(parser)`` and ``main(args) -> int``; this file only routes, importing the owner
+lazily so that ``python -m dipe config`` does not pay for torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from typing import Sequence
+
+from dipe.config import ConfigError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "config": ("dipe.config_cli", "print the resolved configuration of a variant"),
+    "synth": ("dipe.synthetic.cli", "generate the synthetic world in the real datasets' formats"),
+    "data": ("dipe.data.cli", "dataset tools: split lists, ground-truth export, checks"),
+    "train": ("dipe.train_cli", "train a variant from params.yaml"),
+    "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
+    "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
+}
+
+
+def add_common(parser: argparse.ArgumentParser, variant: bool = True) -> None:
+    """Options every config-driven subcommand shares."""
+    parser.add_argument("--params", default="params.yaml", help="parameters file (default: %(default)s)")
+    parser.add_argument("--profile", default=None, help="profile to use (default: params.yaml's `profile`)")
+    if variant:
+        parser.add_argument("--variant", default="dipe", help="variant name under `variants` (default: %(default)s)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a setting, e.g. --set train.epochs=3 (repeatable)")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module is imported (all of them when it is None)."""
+    parser = argparse.ArgumentParser(prog="python -m dipe", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module_name, help_text) in COMMANDS.items():
+        command_parser = sub.add_parser(name, help=help_text, description=help_text)
+        if command is None or name == command:
+            module = importlib.import_module(module_name)
+            module.add_arguments(command_parser)
+            command_parser.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    args = build_parser(command if command in COMMANDS else None).parse_args(argv)
+    try:
+        return int(args._module.main(args) or 0)
+    except (ConfigError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,545 @@
+"""Typed configuration resolved from ``params.yaml``.
+
+``params.yaml`` holds every knob of the project. It has five top-level keys:
+
+``profile``
+    the active profile name (``smoke``, ``mini`` or ``paper``).
+``profiles``
+    one block per profile with its ``data``, ``synthetic``, ``train`` and ``evaluate`` settings.
+``method``
+    the base method configuration: DiPE as the paper defines it.
+``variants``
+    named entries, each a small set of overrides of ``method`` (and optionally of ``train`` under a
+    ``train:`` key). A new ablation is a new entry here and nothing else.
+``paths``
+    where runs (checkpoints, logs) and results are written.
+
+Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← command-line overrides
+(``key.sub=value``). Every key is validated against the dataclasses below; an unknown key names
+itself, where it sits, and the closest valid key; a wrong type or an out-of-range value names key
+and value.
+
+This module depends on nothing else in ``dipe``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, Mapping, Optional, Union
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "DataConfig",
+    "SyntheticConfig",
+    "TrainConfig",
+    "EvaluateConfig",
+    "MethodConfig",
+    "PathsConfig",
+    "Config",
+    "MASK_NAMES",
+    "DATASETS",
+    "load_params",
+    "resolve",
+    "load_config",
+    "list_variants",
+    "parse_override",
+    "to_dict",
+    "validate_all",
+]
+
+
+class ConfigError(ValueError):
+    """A problem in ``params.yaml`` or in an override; the message names the key and the value."""
+
+
+def _range(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+           hi_open: bool = False, doc: str = "") -> dict:
+    return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "doc": doc}
+
+
+def _f(default: Any, **meta: Any) -> Any:
+    """A dataclass field with a default (lists copied) and validation metadata."""
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: copy.deepcopy(d), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+MASK_NAMES = ("principled", "auto", "min_reprojection", "outlier", "identity_automask")
+"""Masks the objective knows. ``identity_automask`` is Monodepth2's automasking (identity
+reprojection with a 1e-5 random tie-breaker inside the per-pixel minimum); ``auto`` is the paper's
+Eq. 9, per source map."""
+
+DATASETS = ("kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes")
+
+
+# --------------------------------------------------------------------------------------------
+# Data: where each dataset lives. Relative paths are relative to ``root``; ``root`` itself is
+# relative to the repository (the folder holding params.yaml) unless absolute.
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DataConfig:
+    root: str = "data/synthetic/mini"
+    synthetic: bool = True  # True: `dipe synth` writes the world into `root`
+    kitti_raw: str = "kitti_raw"  # <date>/<date>_drive_<n>_sync/image_02/data/...
+    kitti_depth: str = "kitti_depth"  # data_depth_annotated/, depth_selection/
+    kitti_odometry: str = "kitti_odometry"  # sequences/NN/..., poses/NN.txt
+    cityscapes: str = "cityscapes"  # leftImg8bit_sequence/, disparity/, camera/, gtFine/
+    splits: str = "splits"  # <split>/{train,val,test}_files.txt
+    motion_labels: str = "motion_labels"  # eigen/<index:03d>.png, the paper's encoding
+    image_ext: Literal[".png", ".jpg"] = ".png"
+    num_workers: int = _f(0, **_range(0))
+
+    def path(self, name: str, base: str | Path | None = None) -> Path:
+        """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""
+        root = Path(self.root)
+        if base is not None and not root.is_absolute():
+            root = Path(base) / root
+        sub = Path(getattr(self, name))
+        return sub if sub.is_absolute() else root / sub
+
+
+# --------------------------------------------------------------------------------------------
+# The synthetic world (dipe.synthetic). Sizes of the world per profile.
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class KittiWorldConfig:
+    width: int = _f(1242, **_range(32))
+    height: int = _f(375, **_range(32))
+    dates: int = _f(2, **_range(1))  # calibration days; each has its own intrinsics
+    train_drives: int = _f(4, **_range(1))
+    val_drives: int = _f(1, **_range(1))
+    test_drives: int = _f(2, **_range(1))
+    frames_per_drive: int = _f(60, **_range(5))
+    test_frames_per_drive: int = _f(10, **_range(1))  # Eigen-like test frames drawn per test drive
+    benchmark_val_frames: int = _f(40, **_range(1))  # "1000" in the real val_selection_cropped
+
+
+@dataclass(frozen=True)
+class OdometryWorldConfig:
+    sequences: int = _f(11, **_range(11, 22))  # 00-10 have poses, as in KITTI
+    frames_per_sequence: int = _f(60, **_range(5))
+    width: int = _f(1241, **_range(32))
+    height: int = _f(376, **_range(32))
+
+
+@dataclass(frozen=True)
+class CityscapesWorldConfig:
+    width: int = _f(2048, **_range(32))
+    height: int = _f(1024, **_range(32))
+    train_cities: int = _f(2, **_range(1))
+    val_cities: int = _f(1, **_range(1))  # the paper's validation = official test set
+    test_cities: int = _f(1, **_range(1))  # the paper's test = official validation set
+    snippets_per_city: int = _f(4, **_range(1))  # 30-frame snippets per city
+
+
+@dataclass(frozen=True)
+class AgentsConfig:
+    similar: float = _f(0.6, **_range(0))  # vehicles ahead in the ego lane at ego speed, per 100 m
+    oncoming: float = _f(1.0, **_range(0))
+    crossing: float = _f(0.3, **_range(0))
+    slow: float = _f(0.5, **_range(0))
+    pedestrians: float = _f(1.0, **_range(0))
+    cyclists: float = _f(0.4, **_range(0))
+    parked: float = _f(2.0, **_range(0))
+
+
+@dataclass(frozen=True)
+class RealismConfig:
+    exposure_jitter: float = _f(0.03, **_range(0, 1))
+    noise_std: float = _f(0.01, **_range(0, 1))
+    jpeg_quality: int = _f(0, **_range(0, 100))  # 0: PNG frames, no compression
+
+
+@dataclass(frozen=True)
+class SyntheticConfig:
+    seed: int = 0
+    kitti: KittiWorldConfig = field(default_factory=KittiWorldConfig)
+    odometry: OdometryWorldConfig = field(default_factory=OdometryWorldConfig)
+    cityscapes: CityscapesWorldConfig = field(default_factory=CityscapesWorldConfig)
+    agents: AgentsConfig = field(default_factory=AgentsConfig)
+    realism: RealismConfig = field(default_factory=RealismConfig)
+
+
+# --------------------------------------------------------------------------------------------
+# Training (dipe.train)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TrainConfig:
+    height: int = _f(192, **_range(32, doc="network input height, a multiple of 32"))
+    width: int = _f(640, **_range(32, doc="network input width, a multiple of 32"))
+    epochs: int = _f(20, **_range(1))
+    steps_per_epoch: Optional[int] = _f(None, **_range(1))  # None: one pass over the split
+    batch_size: int = _f(16, **_range(1))
+    batch_size_full_resolution: int = _f(12, **_range(1))  # the paper's batch for that scheme
+    learning_rate: float = _f(1e-4, **_range(0, lo_open=True))
+    lr_milestones: list[int] = _f([15, 18])  # epochs after which lr is multiplied by lr_gamma
+    lr_gamma: float = _f(0.2, **_range(0, 1, lo_open=True))
+    weights: str = "imagenet"  # imagenet | scratch | <path to a torchvision-layout state dict>
+    outlier_warmup_steps: int = _f(0, **_range(0))  # steps before the outlier mask switches on
+    val_fraction: float = _f(0.1, **_range(0, 1, lo_open=True))  # the paper's 432 of 4,424
+    val_max_samples: Optional[int] = _f(None, **_range(1))
+    seed: int = 0
+    deterministic: bool = True
+    jitter: bool = True
+    flip: bool = True
+    log_every: int = _f(10, **_range(1))
+
+    def _validate(self, where: str) -> None:
+        for key in ("height", "width"):
+            value = getattr(self, key)
+            if value % 32:
+                raise ConfigError(
+                    f"{where}.{key} = {value}: the image size must be a multiple of 32 "
+                    f"(the encoder downsamples five times); try {max(32, round(value / 32) * 32)}"
+                )
+        if sorted(self.lr_milestones) != list(self.lr_milestones):
+            raise ConfigError(f"{where}.lr_milestones = {self.lr_milestones}: must be increasing")
+
+
+# --------------------------------------------------------------------------------------------
+# Evaluation (dipe.evaluate)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EvaluateConfig:
+    min_depth: float = _f(1e-3, **_range(0, lo_open=True))
+    max_depth: float = _f(80.0, **_range(0, lo_open=True))
+    bootstrap_samples: int = _f(1000, **_range(0))  # 0 disables the 95% intervals
+    confidence: float = _f(0.95, **_range(0, 1, lo_open=True, hi_open=True))
+    flip_post_process: bool = False
+    benchmark_scale_images: int = _f(1000, **_range(1))  # per-image ratios whose median is the scale
+    checkpoint: Literal["best", "last"] = "best"
+
+
+# --------------------------------------------------------------------------------------------
+# The method (dipe.objective, dipe.nets): DiPE as the paper defines it.
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MethodConfig:
+    multiscale: Literal["standard", "full_resolution", "weighted"] = "weighted"
+    scale_factor: float = _f(0.25, **_range(0, lo_open=True))  # f in w_r = f^r
+    masks: list[str] = _f(["principled", "auto", "min_reprojection", "outlier"])
+    outlier_lower: float = _f(1.0, **_range(0))  # l: mu - l*sigma < P_s
+    outlier_upper: float = _f(0.5, **_range(0))  # u: P_s < mu + u*sigma
+    frames: list[int] = _f([0, -1, 1])
+    pose_input: Literal["pairs", "all"] = "pairs"
+    supervision: Literal["mono", "stereo", "depth"] = "mono"
+    dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes"] = (
+        "kitti_eigen_zhou"
+    )
+    intrinsics: Literal["calibrated", "averaged"] = "calibrated"
+    encoder_layers: Literal[18, 50] = 18
+    alpha: float = _f(0.85, **_range(0, 1))  # SSIM weight in PE
+    photometric_weight: float = _f(1.0, **_range(0))  # eta
+    smoothness_weight: float = _f(1e-3, **_range(0))  # lambda
+    smoothness_scale_factor: float = _f(0.5, **_range(0))  # e in e^r
+    num_scales: int = _f(4, **_range(1, 4))
+    min_depth: float = _f(0.1, **_range(0, lo_open=True))
+    max_depth: float = _f(100.0, **_range(0, lo_open=True))
+    ordinal_bins: int = _f(80, **_range(2))  # DORN-style SID bins (supervision: depth)
+    label: str = ""  # how tables name the row, e.g. "Monodepth2-M (our re-implementation)"
+
+    def _validate(self, where: str) -> None:
+        for i, name in enumerate(self.masks):
+            if name not in MASK_NAMES:
+                raise ConfigError(
+                    f"{where}.masks[{i}] = {name!r}: unknown mask" + _suggest(name, MASK_NAMES)
+                )
+        if len(set(self.masks)) != len(self.masks):
+            raise ConfigError(f"{where}.masks = {self.masks}: a mask is listed twice")
+        if "auto" in self.masks and "identity_automask" in self.masks:
+            raise ConfigError(f"{where}.masks: 'auto' and 'identity_automask' are alternatives")
+        if not self.frames or self.frames[0] != 0:
+            raise ConfigError(f"{where}.frames = {self.frames}: the first frame must be 0 (target)")
+        if len(set(self.frames)) != len(self.frames) or len(self.frames) < 2:
+            raise ConfigError(
+                f"{where}.frames = {self.frames}: need the target 0 and at least one distinct source"
+            )
+        if self.min_depth >= self.max_depth:
+            raise ConfigError(
+                f"{where}.min_depth = {self.min_depth} must be below max_depth = {self.max_depth}"
+            )
+
+
+@dataclass(frozen=True)
+class PathsConfig:
+    runs: str = "runs"  # runs/<profile>/<variant>/ : checkpoints, logs, snapshots
+    results: str = "results"  # results/metrics, tables, figures
+
+
+@dataclass(frozen=True)
+class ProfileConfig:
+    data: DataConfig = field(default_factory=DataConfig)
+    synthetic: SyntheticConfig = field(default_factory=SyntheticConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
+
+
+@dataclass(frozen=True)
+class Config:
+    """The resolved configuration of one variant under one profile."""
+
+    profile: str
+    variant: str
+    data: DataConfig
+    synthetic: SyntheticConfig
+    train: TrainConfig
+    evaluate: EvaluateConfig
+    method: MethodConfig
+    paths: PathsConfig
+    base_dir: str = "."  # the folder holding params.yaml; relative paths resolve against it
+
+    @property
+    def run_dir(self) -> Path:
+        """``<base>/runs/<profile>/<variant>``: checkpoints, logs and snapshots of this run."""
+        return Path(self.base_dir) / self.paths.runs / self.profile / self.variant
+
+    @property
+    def results_dir(self) -> Path:
+        return Path(self.base_dir) / self.paths.results
+
+    def data_path(self, name: str) -> Path:
+        """Where dataset ``name`` lives (``kitti_raw``, ``splits``, ``cityscapes``, ...)."""
+        return self.data.path(name, self.base_dir)
+
+    @property
+    def batch_size(self) -> int:
+        """The batch size this variant trains with (full-resolution multi-scale uses its own)."""
+        if self.method.multiscale == "full_resolution":
+            return self.train.batch_size_full_resolution
+        return self.train.batch_size
+
+
+# --------------------------------------------------------------------------------------------
+# Validation machinery: dict -> dataclass with clear errors.
+# --------------------------------------------------------------------------------------------
+def _suggest(name: str, options: typing.Iterable[str]) -> str:
+    close = difflib.get_close_matches(str(name), list(options), n=1, cutoff=0.5)
+    return f"; did you mean {close[0]!r}?" if close else f"; valid: {', '.join(map(str, options))}"
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _check_range(value: float, meta: Mapping[str, Any], where: str) -> None:
+    lo, hi = meta.get("lo"), meta.get("hi")
+    bad = (
+        (lo is not None and (value <= lo if meta.get("lo_open") else value < lo))
+        or (hi is not None and (value >= hi if meta.get("hi_open") else value > hi))
+    )
+    if bad:
+        left = "(" if meta.get("lo_open") else "["
+        right = ")" if meta.get("hi_open") else "]"
+        lo_s = "-inf" if lo is None else lo
+        hi_s = "inf" if hi is None else hi
+        raise ConfigError(f"{where} = {value!r}: out of range, must be in {left}{lo_s}, {hi_s}{right}")
+
+
+def _coerce(value: Any, tp: Any, where: str, meta: Mapping[str, Any]) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(value, inner[0], where, meta)
+    if origin is Literal:
+        if value not in args:
+            raise ConfigError(f"{where} = {value!r}: must be one of {', '.join(map(repr, args))}"
+                              + (_suggest(value, map(str, args)) if isinstance(value, str) else ""))
+        return value
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{where} = {value!r}: expected a mapping of {tp.__name__} settings")
+        return _build(tp, value, where)
+    if origin in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where} = {value!r}: expected a list")
+        return [_coerce(v, args[0], f"{where}[{i}]", {}) for i, v in enumerate(value)]
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} = {value!r}: expected true or false")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} = {value!r}: expected an integer")
+        _check_range(value, meta, where)
+        return value
+    if tp is float:
+        if isinstance(value, str):
+            try:  # YAML reads "1e-4" as a string
+                value = float(value)
+            except ValueError:
+                raise ConfigError(f"{where} = {value!r}: expected a number") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where} = {value!r}: expected a number")
+        value = float(value)
+        if value != value:
+            raise ConfigError(f"{where} = nan: expected a number")
+        _check_range(value, meta, where)
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string")
+        return value
+    raise TypeError(f"unsupported config type {_type_name(tp)} at {where}")  # a bug, not bad input
+
+
+def _build(cls: type, values: Mapping[str, Any], where: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    kwargs = {}
+    for key, value in values.items():
+        if key not in fields:
+            raise ConfigError(f"unknown key {key!r} in {where or 'params.yaml'}" + _suggest(key, fields))
+        kwargs[key] = _coerce(value, hints[key], f"{where}.{key}" if where else key,
+                              fields[key].metadata)
+    obj = cls(**kwargs)
+    check = getattr(obj, "_validate", None)
+    if check is not None:
+        check(where)
+    return obj
+
+
+def to_dict(obj: Any) -> Any:
+    """A plain (YAML/JSON-ready) dict of a config dataclass."""
+    return dataclasses.asdict(obj) if dataclasses.is_dataclass(obj) else obj
+
+
+def _merge(base: dict, override: Mapping[str, Any]) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Public entry points
+# --------------------------------------------------------------------------------------------
+_TOP_KEYS = ("profile", "profiles", "method", "variants", "paths")
+
+
+def load_params(path: str | Path = "params.yaml") -> dict:
+    """Read ``params.yaml`` as a dict, with a clear error if it is missing or not YAML."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such parameters file (run from the repository root)")
+    try:
+        params = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    if not isinstance(params, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level")
+    for key in params:
+        if key not in _TOP_KEYS:
+            raise ConfigError(f"unknown key {key!r} at the top level of {path}" + _suggest(key, _TOP_KEYS))
+    return params
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``"train.epochs=3"`` → (["train", "epochs"], 3); the value is parsed as YAML."""
+    if "=" not in text:
+        raise ConfigError(f"override {text!r}: expected key.sub=value")
+    key, raw = text.split("=", 1)
+    return key.strip().split("."), yaml.safe_load(raw)
+
+
+def list_variants(params: Mapping[str, Any]) -> list[str]:
+    return list((params.get("variants") or {}).keys())
+
+
+def resolve(
+    params: Mapping[str, Any],
+    variant: str = "dipe",
+    profile: str | None = None,
+    overrides: typing.Sequence[str] = (),
+    base_dir: str | Path = ".",
+) -> Config:
+    """Resolve one variant under one profile into a validated :class:`Config`.
+
+    ``overrides`` are ``section.key=value`` strings applied last, where section is one of
+    ``data``, ``synthetic``, ``train``, ``evaluate``, ``method``, ``paths``.
+    """
+    profiles = params.get("profiles") or {}
+    profile = profile or params.get("profile") or "mini"
+    if profile not in profiles:
+        raise ConfigError(f"profile {profile!r} is not defined under 'profiles' in params.yaml"
+                          + _suggest(profile, profiles))
+    variants = params.get("variants") or {}
+    if variant not in variants:
+        raise ConfigError(f"variant {variant!r} is not defined under 'variants' in params.yaml"
+                          + _suggest(variant, variants))
+
+    profile_block = dict(profiles[profile] or {})
+    for key in profile_block:
+        if key not in ("data", "synthetic", "train", "evaluate"):
+            raise ConfigError(f"unknown key {key!r} in profiles.{profile}"
+                              + _suggest(key, ("data", "synthetic", "train", "evaluate")))
+    method = dict(params.get("method") or {})
+    variant_block = dict(variants[variant] or {})
+    train = dict(profile_block.get("train") or {})
+    if "train" in variant_block:
+        vt = variant_block.pop("train") or {}
+        if not isinstance(vt, Mapping):
+            raise ConfigError(f"variants.{variant}.train: expected a mapping")
+        train = _merge(train, vt)
+    # validate the variant's own keys first, so its errors say where they are
+    _build(MethodConfig, variant_block, f"variants.{variant}")
+    _build(MethodConfig, method, "method")
+    method = _merge(method, variant_block)
+
+    sections: dict[str, Any] = {
+        "data": dict(profile_block.get("data") or {}),
+        "synthetic": dict(profile_block.get("synthetic") or {}),
+        "train": train,
+        "evaluate": dict(profile_block.get("evaluate") or {}),
+        "method": method,
+        "paths": dict(params.get("paths") or {}),
+    }
+    wheres = {k: f"profiles.{profile}.{k}" for k in ("data", "synthetic", "train", "evaluate")}
+    wheres.update(method=f"method+variants.{variant}", paths="paths")
+    for text in overrides:
+        keys, value = parse_override(text)
+        if keys[0] not in sections:
+            raise ConfigError(f"override {text!r}: unknown section {keys[0]!r}" + _suggest(keys[0], sections))
+        node = sections[keys[0]]
+        for k in keys[1:-1]:
+            node = node.setdefault(k, {})
+        node[keys[-1]] = value
+        wheres[keys[0]] = f"override {keys[0]}"
+    classes = {"data": DataConfig, "synthetic": SyntheticConfig, "train": TrainConfig,
+               "evaluate": EvaluateConfig, "method": MethodConfig, "paths": PathsConfig}
+    built = {name: _build(cls, sections[name], wheres[name]) for name, cls in classes.items()}
+    return Config(profile=profile, variant=variant, base_dir=str(base_dir), **built)
+
+
+def load_config(
+    variant: str = "dipe",
+    profile: str | None = None,
+    overrides: typing.Sequence[str] = (),
+    params_path: str | Path = "params.yaml",
+) -> Config:
+    """Read ``params.yaml`` and resolve ``variant``; relative paths resolve beside the file."""
+    params_path = Path(params_path)
+    params = load_params(params_path)
+    return resolve(params, variant, profile, overrides, base_dir=params_path.resolve().parent)
+
+
+def validate_all(params: Mapping[str, Any]) -> list[Config]:
+    """Resolve every variant under every profile; raises on the first problem."""
+    return [
+        resolve(params, variant, profile)
+        for profile in (params.get("profiles") or {})
+        for variant in list_variants(params)
+    ]

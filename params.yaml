@@ -1,0 +1,154 @@
+# dipe: every knob of the pipeline. Validated by dipe.config (unknown keys and bad values are
+# errors that name the key). Print a resolved variant with `python -m dipe config --variant NAME`.
+
+profile: mini  # smoke | mini | paper
+
+profiles:
+  # Tiny synthetic world: the test suite and the notebooks' --nbval smoke runs.
+  smoke:
+    data:
+      root: data/synthetic/smoke
+      synthetic: true
+    synthetic:
+      seed: 0
+      kitti: {width: 256, height: 80, dates: 1, train_drives: 2, val_drives: 1, test_drives: 1,
+              frames_per_drive: 12, test_frames_per_drive: 4, benchmark_val_frames: 4}
+      odometry: {sequences: 11, frames_per_sequence: 8, width: 256, height: 80}
+      cityscapes: {width: 256, height: 128, train_cities: 1, val_cities: 1, test_cities: 1,
+                   snippets_per_city: 1}
+    train:
+      height: 64
+      width: 192
+      epochs: 2
+      steps_per_epoch: 2
+      batch_size: 2
+      batch_size_full_resolution: 2
+      lr_milestones: [1]
+      weights: scratch
+      val_max_samples: 4
+      log_every: 1
+    evaluate:
+      bootstrap_samples: 50
+      benchmark_scale_images: 4
+
+  # The default `dvc repro`: a small synthetic world, every table and figure on a 2-core CPU.
+  mini:
+    data:
+      root: data/synthetic/mini
+      synthetic: true
+    synthetic:
+      seed: 0
+      kitti: {width: 416, height: 128, dates: 2, train_drives: 6, val_drives: 2, test_drives: 3,
+              frames_per_drive: 80, test_frames_per_drive: 20, benchmark_val_frames: 60}
+      odometry: {sequences: 11, frames_per_sequence: 60, width: 416, height: 128}
+      cityscapes: {width: 512, height: 256, train_cities: 2, val_cities: 1, test_cities: 1,
+                   snippets_per_city: 6}
+    train:
+      height: 64
+      width: 192
+      epochs: 4
+      steps_per_epoch: 60
+      batch_size: 8
+      batch_size_full_resolution: 8
+      lr_milestones: [3]
+      weights: scratch
+      outlier_warmup_steps: 100
+      val_max_samples: 40
+    evaluate:
+      bootstrap_samples: 1000
+      benchmark_scale_images: 60
+
+  # The paper's settings on the real datasets (a GPU). Point data.root (or each dataset) at them.
+  paper:
+    data:
+      root: data/real
+      synthetic: false
+      image_ext: .jpg
+      num_workers: 8
+    train:
+      height: 192
+      width: 640
+      epochs: 20
+      batch_size: 16
+      batch_size_full_resolution: 12
+      learning_rate: 1.0e-4
+      lr_milestones: [15, 18]
+      lr_gamma: 0.2
+      weights: imagenet
+    evaluate:
+      bootstrap_samples: 1000
+      benchmark_scale_images: 1000
+
+# The base method: DiPE (Baseline II + weighted multi-scale + outlier masking), paper Sec. III.
+method:
+  multiscale: weighted      # standard | full_resolution | weighted
+  scale_factor: 0.25        # f, w_r = f^r
+  masks: [principled, auto, min_reprojection, outlier]
+  outlier_lower: 1.0        # l
+  outlier_upper: 0.5        # u
+  frames: [0, -1, 1]
+  pose_input: pairs         # pairs | all
+  supervision: mono         # mono | stereo | depth
+  dataset: kitti_eigen_zhou # kitti_eigen_zhou | kitti_benchmark | kitti_odometry | cityscapes
+  intrinsics: calibrated    # calibrated | averaged
+  encoder_layers: 18
+  alpha: 0.85
+  photometric_weight: 1.0   # eta
+  smoothness_weight: 0.001  # lambda
+  smoothness_scale_factor: 0.5  # e
+  num_scales: 4
+  min_depth: 0.1
+  max_depth: 100.0
+  label: DiPE
+
+# Each variant is a small set of overrides of `method` (and, under `train:`, of the profile's
+# training settings). Adding an ablation = adding an entry here.
+variants:
+  # Table III (a): Baseline I and its ablations
+  baseline1:            {multiscale: standard, masks: [], label: Baseline I}
+  baseline1_outlier:    {multiscale: standard, masks: [outlier], label: "Baseline I + Ol. m. (w/o Wt. m.s.)"}
+  baseline1_weighted:   {multiscale: weighted, masks: [], label: "Baseline I + Wt. m.s. (w/o Ol. m.)"}
+  baseline1_dipe:       {multiscale: weighted, masks: [outlier], label: "Baseline I + Wt. m.s. + Ol. m."}
+  # Table III (b): Baseline II and its ablations
+  baseline2:            {multiscale: standard, masks: [principled, auto, min_reprojection], label: Baseline II}
+  baseline2_fullres:    {multiscale: full_resolution, masks: [principled, auto, min_reprojection], label: "+ F.r. m.s."}
+  baseline2_fullres_outlier: {multiscale: full_resolution, label: "+ F.r. m.s. + Ol. m."}
+  baseline2_outlier:    {multiscale: standard, label: "DiPE w/o Wt. m.s."}
+  baseline2_weighted:   {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m."}
+  dipe:                 {label: DiPE}
+  # the f-sweep (f = 0.25 is `dipe`)
+  dipe_f1000:           {scale_factor: 1.0, label: "DiPE, f = 1.0"}
+  dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
+  dipe_f0125:           {scale_factor: 0.125, label: "DiPE, f = 0.125"}
+  # reference rows of Tables I and IV (our re-implementations, named honestly)
+  monodepth2_m:         {multiscale: full_resolution, masks: [identity_automask, min_reprojection],
+                         intrinsics: averaged, label: "Monodepth2-M (our re-implementation)"}
+  monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
+                         masks: [identity_automask, min_reprojection], frames: [0, 1],
+                         intrinsics: averaged, label: "Monodepth2-S (our re-implementation)"}
+  dorn:                 {supervision: depth, masks: [], label: "DORN-style ordinal regression (our re-implementation)"}
+  # Table II: the KITTI depth benchmark split
+  benchmark_dipe:       {dataset: kitti_benchmark, label: DiPE}
+  benchmark_monodepth2: {dataset: kitti_benchmark, multiscale: full_resolution,
+                         masks: [identity_automask, min_reprojection], intrinsics: averaged,
+                         label: "Monodepth2 (our re-implementation)"}
+  # Table V: odometry, pose input of 2, 3 and 5 frames (5 frames drops minimum reprojection)
+  odom_dipe_2:          {dataset: kitti_odometry, pose_input: pairs, frames: [0, -1, 1], label: "DiPE (2 frames)"}
+  odom_dipe_3:          {dataset: kitti_odometry, pose_input: all, frames: [0, -1, 1], label: "DiPE (3 frames)"}
+  odom_dipe_5:          {dataset: kitti_odometry, pose_input: all, frames: [0, -2, -1, 1, 2],
+                         masks: [principled, auto, outlier], label: "DiPE (5 frames)"}
+  # Table VI: Cityscapes, frames {0, -2, +2}
+  cs_monodepth2:        {dataset: cityscapes, frames: [0, -2, 2], multiscale: full_resolution,
+                         masks: [identity_automask, min_reprojection], intrinsics: averaged,
+                         label: "Monodepth2 (our re-implementation)"}
+  cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+                         masks: [principled, auto, min_reprojection], label: Baseline II}
+  cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+                         label: "DiPE w/o weighted multi-scale"}
+  cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2],
+                         masks: [principled, auto, min_reprojection], label: "DiPE w/o outlier masking"}
+  cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], label: DiPE}
+
+paths:
+  runs: runs
+  results: results
