@@ -124,9 +124,9 @@ variants:
   monodepth2_m:         {multiscale: full_resolution, masks: [identity_automask, min_reprojection],
                          intrinsics: averaged, label: "Monodepth2-M (our re-implementation)"}
   monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
-                         masks: [identity_automask, min_reprojection], frames: [0, 1],
+                         masks: [identity_automask, min_reprojection], frames: [0],
                          intrinsics: averaged, label: "Monodepth2-S (our re-implementation)"}
-  dorn:                 {supervision: depth, masks: [], label: "DORN-style ordinal regression (our re-implementation)"}
+  dorn:                 {supervision: depth, masks: [], frames: [0], label: "DORN-style ordinal regression (our re-implementation)"}
   # Table II: the KITTI depth benchmark split
   benchmark_dipe:       {dataset: kitti_benchmark, label: DiPE}
   benchmark_monodepth2: {dataset: kitti_benchmark, multiscale: full_resolution,

@@ -258,9 +258,12 @@ class MethodConfig:
             raise ConfigError(f"{where}.masks: 'auto' and 'identity_automask' are alternatives")
         if not self.frames or self.frames[0] != 0:
             raise ConfigError(f"{where}.frames = {self.frames}: the first frame must be 0 (target)")
-        if len(set(self.frames)) != len(self.frames) or len(self.frames) < 2:
+        if len(set(self.frames)) != len(self.frames):
+            raise ConfigError(f"{where}.frames = {self.frames}: a frame is listed twice")
+        if self.supervision == "mono" and len(self.frames) < 2:
             raise ConfigError(
-                f"{where}.frames = {self.frames}: need the target 0 and at least one distinct source"
+                f"{where}.frames = {self.frames}: monocular training needs the target 0 and at "
+                "least one source frame"
             )
         if self.min_depth >= self.max_depth:
             raise ConfigError(
