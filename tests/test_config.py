@@ -1,0 +1,163 @@
+"""dipe.config: profiles and variants resolve as documented; bad input gives errors that name it."""
+
+from __future__ import annotations
+
+import copy
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dipe.config import ConfigError, load_config, load_params, resolve, validate_all
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def params() -> dict:
+    return load_params(REPO / "params.yaml")
+
+
+def test_every_variant_resolves_under_every_profile(params):
+    configs = validate_all(params)
+    assert len(configs) == len(params["profiles"]) * len(params["variants"])
+
+
+def test_dipe_is_the_paper_method(params):
+    m = resolve(params, "dipe", "paper").method
+    assert m.multiscale == "weighted" and m.scale_factor == 0.25
+    assert m.masks == ["principled", "auto", "min_reprojection", "outlier"]
+    assert (m.outlier_lower, m.outlier_upper) == (1.0, 0.5)
+    assert (m.photometric_weight, m.smoothness_weight, m.smoothness_scale_factor) == (1.0, 1e-3, 0.5)
+    assert m.frames == [0, -1, 1] and m.alpha == 0.85
+    assert (m.min_depth, m.max_depth) == (0.1, 100.0)
+
+
+def test_paper_profile_training_settings(params):
+    cfg = resolve(params, "dipe", "paper")
+    t = cfg.train
+    assert (t.height, t.width, t.epochs, t.batch_size) == (192, 640, 20, 16)
+    assert t.learning_rate == 1e-4 and t.lr_milestones == [15, 18] and t.lr_gamma == 0.2
+    assert cfg.batch_size == 16
+    # full-resolution multi-scale trains with the paper's smaller batch
+    assert resolve(params, "baseline2_fullres", "paper").batch_size == 12
+
+
+def test_variant_overrides_only_what_it_names(params):
+    base = resolve(params, "dipe", "mini").method
+    ablation = resolve(params, "baseline2_weighted", "mini").method
+    assert ablation.masks == ["principled", "auto", "min_reprojection"]
+    for name in ("multiscale", "scale_factor", "frames", "supervision", "dataset"):
+        assert getattr(ablation, name) == getattr(base, name)
+
+
+def test_variant_train_block_and_cli_overrides(params):
+    p = copy.deepcopy(params)
+    p["variants"]["long"] = {"train": {"epochs": 7}}
+    cfg = resolve(p, "long", "smoke", overrides=["method.scale_factor=0.5", "train.batch_size=3"])
+    assert cfg.train.epochs == 7 and cfg.train.batch_size == 3 and cfg.method.scale_factor == 0.5
+    # the smoke profile's other settings survive
+    assert cfg.train.height == p["profiles"]["smoke"]["train"]["height"]
+
+
+def test_profile_selection_default_and_explicit(params):
+    assert resolve(params, "dipe").profile == params["profile"]
+    assert resolve(params, "dipe", "smoke").data.root == params["profiles"]["smoke"]["data"]["root"]
+
+
+def test_run_dir_and_data_paths_resolve_beside_params(tmp_path):
+    text = (REPO / "params.yaml").read_text()
+    (tmp_path / "params.yaml").write_text(text)
+    cfg = load_config("dipe", "smoke", params_path=tmp_path / "params.yaml")
+    assert cfg.run_dir == tmp_path.resolve() / "runs" / "smoke" / "dipe"
+    assert cfg.data_path("kitti_raw") == tmp_path.resolve() / cfg.data.root / "kitti_raw"
+
+
+@pytest.mark.parametrize(
+    "override, expected",
+    [
+        (["train.epoch=3"], "unknown key 'epoch' in override train; did you mean 'epochs'?"),
+        (["method.scale_factr=0.5"], "did you mean 'scale_factor'?"),
+        (["train.width=100"], "train.width = 100: the image size must be a multiple of 32"),
+        (["train.height=200"], "multiple of 32"),
+        (["train.batch_size=0"], "train.batch_size = 0: out of range"),
+        (["train.batch_size=two"], "train.batch_size = 'two': expected an integer"),
+        (["method.scale_factor=-1"], "method.scale_factor = -1.0: out of range"),
+        (["method.multiscale=weigthed"], "must be one of 'standard', 'full_resolution', 'weighted'; did you mean 'weighted'?"),
+        (["method.masks=[outlr]"], "masks[0] = 'outlr': unknown mask; did you mean 'outlier'?"),
+        (["method.frames=[1, 0]"], "the first frame must be 0"),
+        (["train.flip=maybe"], "train.flip = 'maybe': expected true or false"),
+        (["nonsense.key=1"], "unknown section 'nonsense'"),
+        (["train.epochs"], "expected key.sub=value"),
+    ],
+)
+def test_bad_overrides_name_key_and_value(params, override, expected):
+    with pytest.raises(ConfigError) as err:
+        resolve(params, "dipe", "smoke", overrides=override)
+    assert expected in str(err.value)
+
+
+def test_unknown_key_in_params_names_where_it_sits(params):
+    p = copy.deepcopy(params)
+    p["profiles"]["mini"]["train"]["learnig_rate"] = 1e-3
+    with pytest.raises(ConfigError, match=r"unknown key 'learnig_rate' in profiles\.mini\.train; did you mean 'learning_rate'\?"):
+        resolve(p, "dipe", "mini")
+
+    p = copy.deepcopy(params)
+    p["variants"]["dipe"]["outlier_uper"] = 0.4
+    with pytest.raises(ConfigError, match=r"unknown key 'outlier_uper' in variants\.dipe; did you mean 'outlier_upper'\?"):
+        resolve(p, "dipe", "mini")
+
+    p = copy.deepcopy(params)
+    p["profiles"]["mini"]["trian"] = {}
+    with pytest.raises(ConfigError, match=r"unknown key 'trian' in profiles\.mini; did you mean 'train'\?"):
+        resolve(p, "dipe", "mini")
+
+
+def test_unknown_variant_and_profile(params):
+    with pytest.raises(ConfigError, match=r"variant 'dipee' is not defined.*did you mean 'dipe'\?"):
+        resolve(params, "dipee")
+    with pytest.raises(ConfigError, match=r"profile 'papr' is not defined.*did you mean 'paper'\?"):
+        resolve(params, "dipe", "papr")
+
+
+def test_unknown_top_level_key_and_bad_files(tmp_path):
+    (tmp_path / "params.yaml").write_text("profile: mini\nvariant: {}\n")
+    with pytest.raises(ConfigError, match=r"unknown key 'variant' at the top level.*did you mean 'variants'\?"):
+        load_params(tmp_path / "params.yaml")
+    (tmp_path / "bad.yaml").write_text("profile: [unclosed\n")
+    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML"):
+        load_params(tmp_path / "bad.yaml")
+    with pytest.raises(ConfigError, match="missing.yaml: no such parameters file"):
+        load_params(tmp_path / "missing.yaml")
+
+
+def test_nested_synthetic_settings_are_validated(params):
+    p = copy.deepcopy(params)
+    p["profiles"]["smoke"]["synthetic"]["kitti"]["widht"] = 10
+    with pytest.raises(ConfigError, match=r"unknown key 'widht' in profiles\.smoke\.synthetic\.kitti; did you mean 'width'\?"):
+        resolve(p, "dipe", "smoke")
+
+
+def test_cli_prints_resolved_config():
+    out = subprocess.run(
+        [sys.executable, "-m", "dipe", "config", "--variant", "baseline1", "--profile", "paper",
+         "--set", "train.epochs=3"],
+        cwd=REPO, capture_output=True, text=True, check=True,
+    ).stdout
+    resolved = yaml.safe_load(out)
+    assert resolved["variant"] == "baseline1" and resolved["profile"] == "paper"
+    assert resolved["method"]["multiscale"] == "standard" and resolved["method"]["masks"] == []
+    assert resolved["train"]["epochs"] == 3
+
+
+def test_cli_error_is_one_clear_line():
+    run = subprocess.run(
+        [sys.executable, "-m", "dipe", "config", "--variant", "dipe", "--set", "train.width=100"],
+        cwd=REPO, capture_output=True, text=True,
+    )
+    assert run.returncode == 2
+    assert run.stderr.strip().startswith("error: override train.width = 100")
+    assert "Traceback" not in run.stderr

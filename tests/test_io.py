@@ -1,0 +1,49 @@
+"""dipe.io: atomic writes leave either the old file or the new one, never a partial one."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+
+from dipe.io import atomic_torch_save, atomic_write_json, load_checkpoint, read_json
+
+
+def test_json_round_trip_and_non_finite_become_null(tmp_path):
+    path = atomic_write_json(tmp_path / "m" / "x.json", {"b": 1.5, "a": [math.nan, math.inf, 2]})
+    assert json.loads(path.read_text()) == {"a": [None, None, 2], "b": 1.5}
+    assert read_json(path)["b"] == 1.5
+    assert list(tmp_path.joinpath("m").iterdir()) == [path]  # no temporary left behind
+
+
+def test_failed_write_keeps_the_old_file(tmp_path):
+    path = atomic_write_json(tmp_path / "x.json", {"v": 1})
+
+    class Unserialisable:
+        pass
+
+    with pytest.raises(TypeError):
+        atomic_write_json(path, {"v": Unserialisable()})
+    assert read_json(path) == {"v": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["x.json"]
+
+
+def test_checkpoint_round_trip_weights_only(tmp_path):
+    state = {"epoch": 3, "w": torch.arange(4.0), "nested": {"lr": [1e-4]}}
+    path = atomic_torch_save(state, tmp_path / "ckpt" / "last.pt")
+    loaded = load_checkpoint(path)
+    assert loaded["epoch"] == 3 and torch.equal(loaded["w"], state["w"])
+
+
+def test_checkpoint_errors_name_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope.pt: no such checkpoint"):
+        load_checkpoint(tmp_path / "nope.pt")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="bad.pt: cannot load as a weights-only checkpoint"):
+        load_checkpoint(bad)
+    with pytest.raises(ValueError, match="broken.json: not valid JSON"):
+        (tmp_path / "broken.json").write_text("{")
+        read_json(tmp_path / "broken.json")
