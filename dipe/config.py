@@ -190,7 +190,12 @@ class TrainConfig:
     deterministic: bool = True
     jitter: bool = True
     flip: bool = True
-    log_every: int = _f(10, **_range(1))
+    log_every: int = _f(10, **_range(1))  # steps between training-curve points
+    # Fig. 3: the photometric-error snapshot of one fixed validation sample is saved before
+    # training, after epoch max(1, round(snapshot_early_fraction * epochs)) (2 of the paper's 20)
+    # and at the end.
+    snapshot_early_fraction: float = _f(0.1, **_range(0, 1))
+    snapshot_index: int = _f(0, **_range(0))  # index of that sample in the validation split
 
     def _validate(self, where: str) -> None:
         for key in ("height", "width"):
