@@ -1,0 +1,424 @@
+"""The training loop: one variant of ``params.yaml`` from its resolved config to checkpoints,
+curves and snapshots, resumable and runnable under ``torchrun``.
+
+Run folder ``cfg.run_dir`` (``runs/<profile>/<variant>``)::
+
+    checkpoints/last.pt   every epoch (atomic); a killed run resumes from it
+    checkpoints/best.pt   the epoch with the best validation selection metric
+    dvclive/              metrics.json + plots/metrics/**.tsv (dvc metrics / dvc plots)
+    snapshots/            Fig. 3 photometric-error snapshots (dipe.train.snapshots)
+    done.json             written last: the run is finished; the same config is not retrained
+
+Order of one epoch: lr set from the epoch, the rank's batches in the (seed, epoch) order, each step
+checked for a non-finite loss before the optimiser step; then, on rank 0, validation, the snapshot
+(if due), the checkpoint (RNG states captured after everything that draws random numbers), so a
+resumed run continues bit-exactly on the CPU.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import resource
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Subset
+from tqdm.auto import tqdm
+
+from dipe.config import Config, load_config, to_dict
+from dipe.io import atomic_write_bytes, atomic_write_json, load_checkpoint, read_json
+from dipe.train import state as run_state
+from dipe.train.distributed import DistContext, cpu_threads, init_distributed
+from dipe.train.guards import NonFiniteLossError, first_non_finite
+from dipe.train.logger import NullLogger, RunLogger
+from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
+from dipe.train.schedule import learning_rate, snapshot_epochs, steps_per_epoch
+from dipe.train.snapshots import photometric_snapshot, save_snapshot
+from dipe.train.tasks import TrainingModule, build_training_module, to_device
+from dipe.train.validate import collate, validate
+
+__all__ = ["RunResult", "RunConflictError", "train", "train_variant", "run_paths"]
+
+
+class RunConflictError(RuntimeError):
+    """The run folder holds a run of a different configuration."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a training run produced (also the content of ``done.json``)."""
+
+    run_dir: str
+    profile: str
+    variant: str
+    epochs: int
+    steps: int
+    world_size: int
+    selection_metric: str
+    best_epoch: int | None
+    best_val: dict[str, float] = field(default_factory=dict)
+    initial_val: dict[str, float] = field(default_factory=dict)  # step 0, before training
+    final_val: dict[str, float] = field(default_factory=dict)
+    samples_per_second: float = float("nan")  # over this process's training steps
+    peak_memory_mb: float = float("nan")
+    seconds: float = 0.0  # wall time of this process's call
+    resumed_from_epoch: int | None = None
+    skipped: bool = False  # True: the run was finished already and was not retrained
+    replicas_in_sync: bool = True  # DDP: the ranks' weights agreed at the end
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any], **changes: Any) -> "RunResult":
+        names = {f.name for f in dataclasses.fields(cls)}
+        values = {k: v for k, v in data.items() if k in names}
+        for key in ("samples_per_second", "peak_memory_mb"):
+            if values.get(key) is None:
+                values[key] = float("nan")
+        return cls(**{**values, **changes})
+
+
+def run_paths(run_dir: str | Path) -> dict[str, Path]:
+    run_dir = Path(run_dir)
+    return {"run": run_dir, "last": run_dir / "checkpoints" / "last.pt",
+            "best": run_dir / "checkpoints" / "best.pt", "dvclive": run_dir / "dvclive",
+            "snapshots": run_dir / "snapshots", "done": run_dir / "done.json"}
+
+
+def train_variant(variant: str, profile: str | None = None, overrides: Sequence[str] = (),
+                  params_path: str | Path = "params.yaml", restart: bool = False) -> RunResult:
+    """Resolve ``variant`` from ``params.yaml`` and :func:`train` it (the notebooks' call)."""
+    return train(load_config(variant, profile, overrides, params_path), restart=restart)
+
+
+def train(cfg: Config, restart: bool = False) -> RunResult:
+    """Train ``cfg``'s variant into ``cfg.run_dir``; resume a killed run, skip a finished one.
+
+    ``restart=True`` discards what the run folder holds first. Under ``torchrun`` this joins the
+    process group; rank 0 logs, validates and writes. Raises :class:`RunConflictError` when the run
+    folder holds a different configuration, :class:`NonFiniteLossError` when the loss turns NaN/Inf.
+    """
+    ctx = init_distributed()
+    saved = (torch.get_num_threads(), torch.are_deterministic_algorithms_enabled(),
+             torch.is_deterministic_algorithms_warn_only_enabled(),
+             torch.backends.cudnn.deterministic, torch.backends.cudnn.benchmark)
+    try:
+        _configure_determinism(cfg, ctx)
+        return _Run(cfg, ctx).execute(restart)
+    finally:
+        torch.set_num_threads(saved[0])
+        torch.use_deterministic_algorithms(saved[1], warn_only=saved[2])
+        torch.backends.cudnn.deterministic, torch.backends.cudnn.benchmark = saved[3], saved[4]
+        ctx.close()
+
+
+def _configure_determinism(cfg: Config, ctx: DistContext) -> None:
+    if ctx.device.type == "cpu":
+        torch.set_num_threads(cpu_threads(ctx.local_world_size))
+        if cfg.train.deterministic:
+            torch.use_deterministic_algorithms(True, warn_only=True)
+    else:
+        torch.backends.cudnn.deterministic = cfg.train.deterministic
+        torch.backends.cudnn.benchmark = not cfg.train.deterministic
+
+
+def _datasets(cfg: Config) -> tuple[Any, Any]:
+    """The training split (augmented as the config says) and the validation split (plain, with
+    depth ground truth) from ``dipe.data``."""
+    from dipe.data import build_dataset
+
+    return (build_dataset(cfg, "train"),
+            build_dataset(cfg, "val", augment=False, with_depth=True))
+
+
+def _seed_everything(seed: int) -> None:
+    import random
+
+    random.seed(seed)
+    np.random.seed(seed % 2 ** 32)
+    torch.manual_seed(seed)
+
+
+def _peak_memory_mb(device: torch.device) -> float:
+    if device.type == "cuda":
+        return torch.cuda.max_memory_allocated(device) / 2 ** 20
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+
+
+def _training_module(method: Any, weights: str) -> TrainingModule:
+    return build_training_module(method, weights=weights)
+
+
+def _weights_argument(cfg: Config) -> str:
+    weights = cfg.train.weights
+    if weights in ("imagenet", "scratch") or Path(weights).is_absolute():
+        return weights
+    return str(Path(cfg.base_dir) / weights)
+
+
+class _Run:
+    """One call of :func:`train` on one rank."""
+
+    def __init__(self, cfg: Config, ctx: DistContext):
+        self.cfg, self.ctx = cfg, ctx
+        self.paths = run_paths(cfg.run_dir)
+        self.identity = run_state.run_identity(cfg)
+        self.log: NullLogger = NullLogger()
+        self.started = time.perf_counter()
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _say(self, message: str) -> None:
+        if self.ctx.is_main:
+            tqdm.write(f"[train {self.cfg.profile}/{self.cfg.variant}] {message}")
+
+    def _check_identity(self, stored: Mapping[str, Any], where: Path) -> None:
+        differences = run_state.config_differences(run_state.run_identity(stored), self.identity)
+        if differences:
+            shown = "; ".join(differences[:8]) + (" ..." if len(differences) > 8 else "")
+            raise RunConflictError(
+                f"{where} belongs to a run with a different configuration ({shown}); pass "
+                f"--restart (restart=True) to discard it, or train into another runs folder")
+
+    def _discard(self) -> None:
+        if self.ctx.is_main:
+            for key in ("last", "best", "done"):
+                self.paths[key].unlink(missing_ok=True)
+            for key in ("dvclive", "snapshots"):
+                shutil.rmtree(self.paths[key], ignore_errors=True)
+        self.ctx.barrier()
+
+    # ------------------------------------------------------------------ the run
+    def execute(self, restart: bool) -> RunResult:
+        cfg, ctx = self.cfg, self.ctx
+        if restart:
+            self._discard()
+        if self.paths["done"].is_file():
+            done = read_json(self.paths["done"])
+            self._check_identity(done.get("config", {}), self.paths["done"])
+            self._say(f"already trained ({self.paths['done']}); not retraining")
+            return RunResult.from_json(done, skipped=True, seconds=time.perf_counter() - self.started)
+        checkpoint = None
+        if self.paths["last"].is_file():
+            checkpoint = load_checkpoint(self.paths["last"])
+            self._check_identity(checkpoint.get("config", {}), self.paths["last"])
+
+        _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
+        module = _training_module(cfg.method, weights=_weights_argument(cfg)).to(ctx.device)
+        parameters = [p for net in module.nets.values() for p in net.parameters()]
+        optimizer = torch.optim.Adam(parameters, lr=learning_rate(cfg.train, 0))
+
+        train_set, val_set = _datasets(cfg)
+        val_subset = validation_indices(len(val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
+        if not 0 <= cfg.train.snapshot_index < len(val_set):
+            raise ValueError(f"train.snapshot_index = {cfg.train.snapshot_index}: the validation "
+                             f"split has {len(val_set)} samples")
+        batch_size = cfg.batch_size
+        steps = steps_per_epoch(cfg.train, len(train_set), batch_size, ctx.world_size)
+
+        start_epoch, step = 0, 0
+        best: dict[str, Any] = {}
+        if checkpoint is not None:
+            for name, net in module.nets.items():
+                if name not in checkpoint:
+                    raise ValueError(f"{self.paths['last']}: no {name!r} weights in the checkpoint")
+                net.load_state_dict(checkpoint[name])
+            optimizer.load_state_dict(checkpoint["optimizer"])
+            start_epoch, step = int(checkpoint["epoch"]), int(checkpoint["step"])
+            best = dict(checkpoint.get("best") or {})
+            if int(checkpoint.get("world_size", 1)) != ctx.world_size:
+                self._say(f"resuming a run of {checkpoint.get('world_size')} ranks on "
+                          f"{ctx.world_size}: the data order differs from an uninterrupted run")
+            run_state.restore_rng(checkpoint["rng"])
+            self._say(f"resuming after epoch {start_epoch} (step {step}) from {self.paths['last']}")
+        else:
+            _seed_everything(derived_seed("run", cfg.train.seed, ctx.rank))
+
+        network = module
+        if ctx.distributed:
+            network = torch.nn.parallel.DistributedDataParallel(
+                module, device_ids=[ctx.device.index] if ctx.device.type == "cuda" else None,
+                find_unused_parameters=True)
+        if ctx.is_main:
+            self.log = RunLogger(self.paths["dvclive"],
+                                 resume_step=step if checkpoint is not None else None)
+
+        val_loader = DataLoader(Subset(val_set, val_subset), batch_size=batch_size, shuffle=False,
+                                num_workers=cfg.data.num_workers, collate_fn=collate)
+        snapshot_batch = to_device(collate([val_set[cfg.train.snapshot_index]]), ctx.device)
+        median_scaling = cfg.method.supervision == "mono"
+        due_snapshots = set(snapshot_epochs(cfg.train)) if module.photometric else set()
+
+        def run_validation() -> dict[str, float]:
+            return validate(module, val_loader, ctx.device, median_scaling=median_scaling,
+                            min_depth=cfg.evaluate.min_depth, max_depth=cfg.evaluate.max_depth,
+                            total=len(val_loader), progress=ctx.is_main)
+
+        def take_snapshot(epoch: int) -> None:
+            data = photometric_snapshot(module, snapshot_batch, cfg.method.outlier_lower,
+                                        cfg.method.outlier_upper)
+            save_snapshot(self.paths["run"], epoch, step, cfg.train.snapshot_index, data)
+
+        initial_val: dict[str, float] = {}
+        if checkpoint is None:
+            if ctx.is_main:
+                initial_val = run_validation()
+                self.log.log(0, {f"val/{k}": v for k, v in initial_val.items()})
+                self._say("step 0 validation: " + _fmt(initial_val))
+                if 0 in due_snapshots:
+                    take_snapshot(0)
+            ctx.barrier()
+        else:
+            initial_val = dict(checkpoint.get("initial_val") or {})
+
+        outlier_used = "outlier" in cfg.method.masks
+        warmup = cfg.train.outlier_warmup_steps
+        if outlier_used and warmup > 0 and step < warmup:
+            self._say(f"outlier masking is off for the first {warmup} steps (warm-up)")
+        samples_seen, train_seconds = 0, 0.0
+        last_val: dict[str, float] = dict(checkpoint.get("val") or {}) if checkpoint else {}
+
+        try:
+            for epoch in range(start_epoch, cfg.train.epochs):
+                lr = learning_rate(cfg.train, epoch)
+                for group in optimizer.param_groups:
+                    group["lr"] = lr
+                indices = epoch_indices(len(train_set), cfg.train.seed, epoch, ctx.rank,
+                                        ctx.world_size, steps * batch_size)
+                loader = DataLoader(
+                    train_set, batch_size=batch_size, sampler=IndexSampler(indices), drop_last=True,
+                    num_workers=cfg.data.num_workers, collate_fn=collate,
+                    generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed,
+                                                                         epoch, ctx.rank)),
+                    pin_memory=ctx.device.type == "cuda")
+                network.train()
+                window = _Window()
+                bar = tqdm(loader, total=steps, desc=f"epoch {epoch + 1}/{cfg.train.epochs}",
+                           disable=not ctx.is_main, leave=False)
+                tick = time.perf_counter()
+                for batch in bar:
+                    outlier_enabled = step >= warmup
+                    if outlier_used and warmup > 0 and step == warmup:
+                        self._say(f"outlier masking switches on at step {step + 1}")
+                    batch = to_device(batch, ctx.device)
+                    output = network(batch, outlier_enabled=outlier_enabled)
+                    culprit = first_non_finite(output.loss, output.terms)
+                    if not ctx.all_true(culprit is None):
+                        name, value = culprit if culprit else ("(on another rank)", float("nan"))
+                        last = str(self.paths["last"]) if self.paths["last"].is_file() else None
+                        raise NonFiniteLossError(step + 1, name, value, last)
+                    optimizer.zero_grad(set_to_none=True)
+                    output.loss.backward()
+                    optimizer.step()
+                    step += 1
+                    now = time.perf_counter()
+                    n = batch["color_aug"].shape[0] * ctx.world_size
+                    window.add(output, n, now - tick)
+                    samples_seen += n
+                    train_seconds += now - tick
+                    if step % cfg.train.log_every == 0 or window.steps == steps:
+                        values = window.means()
+                        values.update({"train/lr": lr, "train/epoch": epoch + 1,
+                                       "train/outlier_enabled": float(outlier_enabled and outlier_used),
+                                       "train/peak_memory_mb": _peak_memory_mb(ctx.device)})
+                        self.log.log(step, values)
+                        bar.set_postfix(loss=f"{values['train/loss']:.4f}",
+                                        sps=f"{values['train/samples_per_second']:.1f}")
+                        window.reset_rate()
+                    tick = time.perf_counter()
+                bar.close()
+
+                if ctx.is_main:
+                    last_val = run_validation()
+                    self.log.log(step, {f"val/{k}": v for k, v in last_val.items()})
+                    metric = "abs_rel" if "abs_rel" in last_val else "loss"
+                    improved = not best or last_val.get(metric, float("inf")) < best["value"]
+                    if improved:
+                        best = {"metric": metric, "value": float(last_val.get(metric, float("nan"))),
+                                "epoch": epoch + 1, "val": dict(last_val)}
+                    if epoch + 1 in due_snapshots:
+                        take_snapshot(epoch + 1)
+                    self._say(f"epoch {epoch + 1}/{cfg.train.epochs} (step {step}): "
+                              + _fmt(last_val) + (" (best)" if improved else ""))
+                    checkpoint_data = run_state.make_checkpoint(
+                        epoch=epoch + 1, step=step, nets=module.nets, optimizer=optimizer,
+                        scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
+                                   "milestones": list(cfg.train.lr_milestones),
+                                   "gamma": cfg.train.lr_gamma, "epoch": epoch + 1, "lr": lr},
+                        cfg=cfg, val=last_val, best=best, world_size=ctx.world_size)
+                    checkpoint_data["initial_val"] = dict(initial_val)
+                    blob = _serialise(checkpoint_data)
+                    atomic_write_bytes(self.paths["last"], blob)
+                    if improved:
+                        atomic_write_bytes(self.paths["best"], blob)
+                ctx.barrier()
+        finally:
+            self.log.close()
+
+        in_sync = ctx.same_on_all_ranks(p for p in parameters)
+        if not in_sync:
+            raise RuntimeError("the DDP replicas' weights differ after training")
+        result = RunResult(
+            run_dir=str(self.paths["run"]), profile=cfg.profile, variant=cfg.variant,
+            epochs=cfg.train.epochs, steps=step, world_size=ctx.world_size,
+            selection_metric=str(best.get("metric", "abs_rel")), best_epoch=best.get("epoch"),
+            best_val=dict(best.get("val") or {}), initial_val=initial_val, final_val=last_val,
+            samples_per_second=samples_seen / train_seconds if train_seconds else float("nan"),
+            peak_memory_mb=_peak_memory_mb(ctx.device),
+            seconds=time.perf_counter() - self.started,
+            resumed_from_epoch=start_epoch if checkpoint is not None else None,
+            replicas_in_sync=in_sync)
+        if ctx.is_main:
+            atomic_write_json(self.paths["done"], {**result.to_json(), "config": to_dict(cfg)})
+            self._say(f"done in {result.seconds:.1f} s: best epoch {result.best_epoch} "
+                      f"({result.selection_metric} {best.get('value', float('nan')):.4f})")
+        ctx.barrier()
+        return result
+
+
+class _Window:
+    """Running means of the logged training values between two curve points."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = {}
+        self.count = 0
+        self.steps = 0
+        self.samples = 0
+        self.seconds = 0.0
+
+    def add(self, output: Any, samples: int, seconds: float) -> None:
+        values = {"train/loss": float(output.loss.detach())}
+        values.update({f"train/{k}": float(v) for k, v in output.terms.items()})
+        values.update({f"mask/{k}": float(v) for k, v in (output.mask_fraction or {}).items()})
+        for key, value in values.items():
+            self.sums[key] = self.sums.get(key, 0.0) + value
+        self.count += 1
+        self.steps += 1
+        self.samples += samples
+        self.seconds += seconds
+
+    def means(self) -> dict[str, float]:
+        out = {k: v / max(1, self.count) for k, v in self.sums.items()}
+        out["train/samples_per_second"] = self.samples / self.seconds if self.seconds else 0.0
+        return out
+
+    def reset_rate(self) -> None:
+        self.sums, self.count, self.samples, self.seconds = {}, 0, 0, 0.0
+
+
+def _serialise(obj: Any) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    return buffer.getvalue()
+
+
+def _fmt(metrics: Mapping[str, float]) -> str:
+    keys = [k for k in ("abs_rel", "rmse", "a1", "loss") if k in metrics]
+    return ", ".join(f"{k} {metrics[k]:.4f}" for k in keys) or "no metrics"

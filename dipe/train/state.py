@@ -1,0 +1,113 @@
+"""What a run keeps on disk and how it is compared: random-number-generator states, the part of
+the configuration that defines a run, and the checkpoint dictionary.
+
+A checkpoint holds tensors and plain values only, so it loads with ``torch.load(weights_only=True)``
+(``dipe.io.load_checkpoint``). Layout (docs/contracts.md)::
+
+    {"epoch": completed epochs, "step": completed steps, "depth": state_dict, "pose": state_dict
+     (absent without a pose net), "optimizer": state_dict, "scheduler": {...}, "rng": {...},
+     "config": plain nested dict of the resolved Config, "val": {metric: value}, "best": {...},
+     "world_size": int}
+"""
+
+from __future__ import annotations
+
+import random
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+
+from dipe.config import Config, to_dict
+
+__all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint"]
+
+# Settings that do not change what a run computes: a run is not retrained when only these differ.
+_NOT_IDENTITY = {
+    ("train", "log_every"),
+    ("data", "num_workers"),
+    ("method", "label"),
+}
+_SECTIONS = ("data", "synthetic", "train", "method")
+
+
+def capture_rng() -> dict[str, Any]:
+    """The torch (CPU and CUDA), numpy and Python generator states as tensors and plain values."""
+    np_state = np.random.get_state()
+    state: dict[str, Any] = {
+        "torch": torch.get_rng_state(),
+        "numpy": {"name": str(np_state[0]), "keys": torch.from_numpy(np_state[1].astype(np.int64)),
+                  "pos": int(np_state[2]), "has_gauss": int(np_state[3]),
+                  "cached_gaussian": float(np_state[4])},
+        "python": _to_lists(random.getstate()),
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def restore_rng(state: Mapping[str, Any]) -> None:
+    """Inverse of :func:`capture_rng`."""
+    torch.set_rng_state(state["torch"])
+    n = state["numpy"]
+    np.random.set_state((n["name"], n["keys"].numpy().astype(np.uint32), n["pos"], n["has_gauss"],
+                         n["cached_gaussian"]))
+    random.setstate(_to_tuples(state["python"]))
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def _to_lists(obj: Any) -> Any:
+    return [_to_lists(o) for o in obj] if isinstance(obj, (list, tuple)) else obj
+
+
+def _to_tuples(obj: Any) -> Any:
+    return tuple(_to_tuples(o) for o in obj) if isinstance(obj, (list, tuple)) else obj
+
+
+def run_identity(cfg: Config | Mapping[str, Any]) -> dict[str, Any]:
+    """The settings that define a run (data, synthetic world, training, method), minus those that
+    only change logging or speed. Two configs with the same identity compute the same run."""
+    full = to_dict(cfg) if not isinstance(cfg, Mapping) else dict(cfg)
+    identity = {}
+    for section in _SECTIONS:
+        values = dict(full.get(section) or {})
+        for sec, key in _NOT_IDENTITY:
+            if sec == section:
+                values.pop(key, None)
+        identity[section] = values
+    return identity
+
+
+def config_differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = "") -> list[str]:
+    """``["train.epochs: 2 -> 3", ...]``: the leaves where two nested dicts differ."""
+    out = []
+    for key in sorted(set(old) | set(new), key=str):
+        where = f"{prefix}{key}"
+        a, b = old.get(key, "<absent>"), new.get(key, "<absent>")
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            out.extend(config_differences(a, b, where + "."))
+        elif a != b:
+            out.append(f"{where}: {a!r} -> {b!r}")
+    return out
+
+
+def make_checkpoint(*, epoch: int, step: int, nets: Mapping[str, torch.nn.Module],
+                    optimizer: torch.optim.Optimizer, scheduler: Mapping[str, Any], cfg: Config,
+                    val: Mapping[str, float], best: Mapping[str, Any], world_size: int) -> dict:
+    """The checkpoint dictionary (see the module docstring); ``nets`` maps "depth"/"pose" to the
+    unwrapped networks."""
+    checkpoint: dict[str, Any] = {
+        "epoch": int(epoch),
+        "step": int(step),
+        "optimizer": optimizer.state_dict(),
+        "scheduler": dict(scheduler),
+        "rng": capture_rng(),
+        "config": to_dict(cfg),
+        "val": {k: float(v) for k, v in val.items()},
+        "best": dict(best),
+        "world_size": int(world_size),
+    }
+    for name, net in nets.items():
+        checkpoint[name] = {k: v.detach().cpu() for k, v in net.state_dict().items()}
+    return checkpoint

@@ -1,0 +1,107 @@
+"""Validation during training: depth metrics on the fixed validation subset, for model selection
+and the curves; also the objective's loss there (the selection metric where a split has no depth
+ground truth).
+
+Metrics follow the Eigen protocol's rules without its crop: the prediction is resized to the
+ground truth's size, only pixels with GT in (min_depth, max_depth] count, monocular predictions are
+median-scaled per image (stereo and depth-supervised ones are metric already), predictions are
+clamped to [min_depth, max_depth], and the per-image metrics are averaged over images.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterable, Mapping, Sequence
+
+import torch
+import torch.nn.functional as F
+from torch.utils.data import default_collate
+from tqdm.auto import tqdm
+
+__all__ = ["collate", "depth_errors", "image_depth_errors", "validate", "DEPTH_METRICS"]
+
+DEPTH_METRICS = ("abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3")
+
+
+def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """``default_collate``, except that tensors whose shapes differ between items (``depth_gt`` of
+    different calibration days) stay a list of tensors."""
+    out: dict[str, Any] = {}
+    for key in items[0]:
+        values = [item[key] for item in items]
+        if (isinstance(values[0], torch.Tensor)
+                and any(v.shape != values[0].shape for v in values[1:])):
+            out[key] = values
+        else:
+            out[key] = default_collate(values)
+    return out
+
+
+def depth_errors(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, float]:
+    """The seven standard depth metrics of valid pixels ``gt`` (N,) and ``pred`` (N,), metres."""
+    gt, pred = gt.double(), pred.double()
+    ratio = torch.maximum(gt / pred, pred / gt)
+    return {
+        "abs_rel": float(((gt - pred).abs() / gt).mean()),
+        "sq_rel": float(((gt - pred) ** 2 / gt).mean()),
+        "rmse": float(((gt - pred) ** 2).mean().sqrt()),
+        "rmse_log": float(((gt.log() - pred.log()) ** 2).mean().sqrt()),
+        "a1": float((ratio < 1.25).double().mean()),
+        "a2": float((ratio < 1.25 ** 2).double().mean()),
+        "a3": float((ratio < 1.25 ** 3).double().mean()),
+    }
+
+
+def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scaling: bool,
+                       min_depth: float = 1e-3, max_depth: float = 80.0) -> dict[str, float] | None:
+    """Metrics of one image: ``depth_gt`` (H0,W0) metres (0 = none), ``pred`` (H,W) at network
+    resolution (resized here). None when the image has no valid ground truth."""
+    gt = depth_gt.reshape(depth_gt.shape[-2:]).float()
+    pred = F.interpolate(pred.reshape(1, 1, *pred.shape[-2:]).float(), size=gt.shape,
+                         mode="bilinear", align_corners=False)[0, 0]
+    valid = (gt > min_depth) & (gt <= max_depth)
+    if not bool(valid.any()):
+        return None
+    g, p = gt[valid], pred[valid]
+    if median_scaling:
+        p = p * (g.median() / p.median().clamp_min(1e-12))
+    return depth_errors(g, p.clamp(min_depth, max_depth))
+
+
+@torch.no_grad()
+def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.device, *,
+             median_scaling: bool, min_depth: float = 1e-3, max_depth: float = 80.0,
+             total: int | None = None, progress: bool = True) -> dict[str, float]:
+    """Mean depth metrics and objective loss over ``batches`` (collated validation items with
+    ``"depth_gt"``, list or (B,1,H0,W0)). ``module`` is the unwrapped training module; it is put in
+    eval mode and back in train mode afterwards."""
+    from dipe.train.tasks import to_device
+
+    was_training = module.training
+    module.eval()
+    sums: dict[str, float] = {}
+    images = 0
+    loss_sum, loss_count = 0.0, 0
+    try:
+        for batch in tqdm(batches, total=total, desc="validate", leave=False, disable=not progress):
+            batch = to_device(batch, device)
+            output = module(batch, outlier_enabled=True)
+            n = batch["color_aug"].shape[0]
+            loss_sum += float(output.loss) * n
+            loss_count += n
+            if "depth_gt" not in batch:
+                continue
+            pred = module.depth.predict_depth(batch["color_aug"][:, 0])
+            for b in range(n):
+                errors = image_depth_errors(batch["depth_gt"][b], pred[b], median_scaling,
+                                            min_depth, max_depth)
+                if errors is None:
+                    continue
+                images += 1
+                for key, value in errors.items():
+                    sums[key] = sums.get(key, 0.0) + value
+    finally:
+        module.train(was_training)
+    metrics = {key: value / images for key, value in sums.items()}
+    if loss_count:
+        metrics["loss"] = loss_sum / loss_count
+    return metrics
