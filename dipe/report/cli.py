@@ -1,0 +1,63 @@
+"""``python -m dipe report``: render every table (I-VI and the f-sweep) from ``results/metrics/``
+into ``results/tables/``, and Fig. 3 from the DiPE run's snapshots into ``results/figures/``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any, Mapping
+
+from dipe.config import load_config, load_params, list_variants
+from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
+from dipe.report.paper import load_paper_numbers, unknown_variants
+from dipe.report.tables import write_tables
+
+__all__ = ["add_arguments", "main", "variant_labels", "profile_note"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from dipe.cli import add_common
+
+    add_common(parser, variant=False)
+    parser.add_argument("--tables", nargs="*", default=None, metavar="ID",
+                        help="tables to render (I II III IV V VI f_sweep; default: all)")
+    parser.add_argument("--fig3-variant", default="dipe",
+                        help="the run whose snapshots make Fig. 3 (default: %(default)s)")
+    parser.add_argument("--no-figures", action="store_true", help="render the tables only")
+
+
+def variant_labels(params: Mapping[str, Any]) -> dict[str, str]:
+    """variant -> its params.yaml ``label`` (the base method's label where it sets none)."""
+    base = (params.get("method") or {}).get("label") or ""
+    return {name: str((block or {}).get("label") or base or name)
+            for name, block in (params.get("variants") or {}).items()}
+
+
+def profile_note(profile: str, synthetic: bool) -> str:
+    text = f"Reproduced under the `{profile}` profile"
+    if synthetic:
+        text += (" on the embedded synthetic world: the paper's numbers are on real KITTI/Cityscapes,"
+                 " so compare the ordering of the rows, not the values")
+    return text + "."
+
+
+def main(args: argparse.Namespace) -> int:
+    params = load_params(args.params)
+    cfg = load_config(args.fig3_variant, args.profile, args.overrides, args.params)
+    paper = load_paper_numbers()
+    unknown = unknown_variants(paper, list_variants(params))
+    if unknown:
+        print(f"warning: paper rows map to variants not in {args.params}: {', '.join(unknown)} "
+              "(their rows show —)")
+    paths = write_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
+                         notes=[profile_note(cfg.profile, cfg.data.synthetic)])
+    for path in paths:
+        print(f"wrote {path}")
+    if not args.no_figures:
+        snapshots = load_snapshots(cfg.run_dir)
+        if snapshots:
+            print(f"wrote {save_fig3(snapshots, cfg.results_dir)}")
+        else:
+            print(f"Fig. 3 skipped: no snapshots in {Path(cfg.run_dir) / 'snapshots'} "
+                  f"(train `{args.fig3_variant}` first); {FIG3_FILENAME} not written")
+    return 0
