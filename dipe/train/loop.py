@@ -243,7 +243,7 @@ class _Run:
         if ctx.distributed:
             network = torch.nn.parallel.DistributedDataParallel(
                 module, device_ids=[ctx.device.index] if ctx.device.type == "cuda" else None,
-                find_unused_parameters=True)
+                find_unused_parameters=True)  # heads unused with num_scales < 4; finds tensors in dataclass outputs
         if ctx.is_main:
             self.log = RunLogger(self.paths["dvclive"],
                                  resume_step=step if checkpoint is not None else None)
