@@ -25,11 +25,10 @@ from typing import Any
 
 from dipe.evaluate.metrics import (BENCHMARK_METRICS, DEPTH_METRICS, ate, benchmark_errors,
                                    depth_errors, rotation_angle, rotation_error)
+from dipe.evaluate.run import PROTOCOLS
 
 __all__ = ["PROTOCOLS", "DEPTH_METRICS", "BENCHMARK_METRICS", "depth_errors", "benchmark_errors",
            "ate", "rotation_angle", "rotation_error", "evaluate"]
-
-PROTOCOLS: tuple[str, ...] = ("eigen", "benchmark", "regions", "cityscapes", "odometry")
 
 
 def evaluate(cfg: Any, protocol: str, write: bool = True, **kwargs: Any) -> dict:
