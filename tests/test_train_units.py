@@ -323,3 +323,43 @@ def test_stand_in_nan_stops_with_step_and_term_and_keeps_the_checkpoint(stand_in
     assert ckpt["epoch"] == 1 and ckpt["step"] == 3
     assert all(torch.isfinite(v).all() for v in ckpt["depth"].values())
     assert not (cfg.run_dir / "done.json").exists()
+
+
+DDP_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+import test_train_units as t
+import dipe.train.loop as loop
+from dipe.config import load_config
+from dipe.train import train
+loop._training_module = lambda method, weights: t._StandInTask(method, t._TinyDepth(), None, None)
+loop._datasets = lambda cfg: (t._StandInData(12, False), t._StandInData(6, False))
+train(load_config("dipe", "smoke", sys.argv[1:], {params!r}))
+"""
+
+
+def test_two_ddp_ranks_with_half_batches_equal_one_process_with_the_whole(stand_ins, tmp_path,
+                                                                         monkeypatch):
+    """Sharding + gradient averaging: 2 gloo ranks x batch 2 take the same steps as 1 x batch 4."""
+    import os
+    import subprocess
+    import sys
+
+    monkeypatch.setattr(loop, "_datasets", lambda cfg: (_StandInData(12, False), _StandInData(6, False)))
+    common = ["train.epochs=2", "train.steps_per_epoch=3", "train.learning_rate=0.01"]
+    single = train(stand_ins("single", *common, "train.batch_size=4"))
+    script = tmp_path / "ddp.py"
+    script.write_text(DDP_SCRIPT.format(tests=str(REPO / "tests"), params=str(REPO / "params.yaml")))
+    env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "LOCAL_RANK")}
+    args = [*common, "train.batch_size=2", "train.outlier_warmup_steps=4",
+            "train.lr_milestones=[2]", f"paths.runs={tmp_path / 'ddp'}"]
+    proc = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone",
+                           "--nproc_per_node", "2", str(script), *args],
+                          cwd=REPO, env={**env, "CUDA_VISIBLE_DEVICES": ""}, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    a = _weights(single.run_dir)
+    b = _weights(tmp_path / "ddp" / "smoke" / "dipe")
+    assert a["step"] == b["step"] == 6 and b["world_size"] == 2
+    for key in a["depth"]:
+        torch.testing.assert_close(a["depth"][key], b["depth"][key], rtol=1e-5, atol=1e-6)

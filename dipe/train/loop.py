@@ -137,6 +137,15 @@ def _datasets(cfg: Config) -> tuple[Any, Any]:
             build_dataset(cfg, "val", augment=False, with_depth=True))
 
 
+def _worker_init() -> Any:
+    """The readers' DataLoader ``worker_init_fn`` (thread limits, numpy seeded per worker)."""
+    try:
+        from dipe.data import worker_init_fn
+    except ImportError:
+        return None
+    return worker_init_fn
+
+
 def _seed_everything(seed: int) -> None:
     import random
 
@@ -249,7 +258,8 @@ class _Run:
                                  resume_step=step if checkpoint is not None else None)
 
         val_loader = DataLoader(Subset(val_set, val_subset), batch_size=batch_size, shuffle=False,
-                                num_workers=cfg.data.num_workers, collate_fn=collate)
+                                num_workers=cfg.data.num_workers, collate_fn=collate,
+                                worker_init_fn=_worker_init())
         snapshot_batch = to_device(collate([val_set[cfg.train.snapshot_index]]), ctx.device)
         median_scaling = cfg.method.supervision == "mono"
         due_snapshots = set(snapshot_epochs(cfg.train)) if module.photometric else set()
@@ -295,7 +305,7 @@ class _Run:
                     num_workers=cfg.data.num_workers, collate_fn=collate,
                     generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed,
                                                                          epoch, ctx.rank)),
-                    pin_memory=ctx.device.type == "cuda")
+                    pin_memory=ctx.device.type == "cuda", worker_init_fn=_worker_init())
                 network.train()
                 window = _Window()
                 bar = tqdm(loader, total=steps, desc=f"epoch {epoch + 1}/{cfg.train.epochs}",

@@ -1,0 +1,193 @@
+"""End-to-end tests of the trainer on the real networks, objective and readers and the synthetic
+``smoke`` world: every kind of variant trains, a killed run resumes to the same weights, a NaN
+stops the run cleanly, and ``torchrun`` trains with two gloo ranks on the CPU."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import dipe.objective as objective
+from dipe.cli import main as cli_main
+from dipe.io import load_checkpoint
+from dipe.train.snapshots import load_snapshot
+
+REPO = Path(__file__).resolve().parents[1]
+PARAMS = REPO / "params.yaml"
+TINY = ["train.steps_per_epoch=2", "train.batch_size=2", "train.batch_size_full_resolution=2",
+        "train.val_max_samples=2", "train.log_every=1"]
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="session")
+def smoke_world(tmp_path_factory) -> Path:
+    """The synthetic smoke world, generated once per session into a temporary folder."""
+    root = tmp_path_factory.mktemp("smoke_world")
+    subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile",
+                    "smoke", "--set", f"data.root={root}"], cwd=REPO, check=True,
+                   stdout=subprocess.DEVNULL)
+    return root
+
+
+def _args(variant: str, world: Path, runs: Path, *extra: str) -> list[str]:
+    sets = [f"data.root={world}", f"paths.runs={runs}", *TINY, *extra]
+    return ["train", "--params", str(PARAMS), "--profile", "smoke", "--variant", variant,
+            *[x for s in sets for x in ("--set", s)]]
+
+
+def _run_dir(runs: Path, variant: str) -> Path:
+    return runs / "smoke" / variant
+
+
+def _curve(run_dir: Path, name: str) -> list[tuple[int, float]]:
+    rows = (run_dir / "dvclive" / "plots" / "metrics" / f"{name}.tsv").read_text().splitlines()[1:]
+    return [(int(r.split("\t")[0]), float(r.split("\t")[1])) for r in rows]
+
+
+# variant -> (kind, source maps in the snapshot or None without one)
+KINDS = {
+    "dipe": ("mono", 2),
+    "monodepth2_s": ("stereo", 1),
+    "dorn": ("supervised", None),
+    "odom_dipe_2": ("odometry, 2 frames", 2),
+    "odom_dipe_3": ("odometry, 3 frames", 2),
+    "odom_dipe_5": ("odometry, 5 frames", 4),
+    "cs_dipe": ("cityscapes", 2),
+}
+
+
+@pytest.mark.parametrize("variant", list(KINDS))
+def test_smoke_training_of_every_kind_of_variant(variant, smoke_world, tmp_path):
+    kind, sources = KINDS[variant]
+    assert cli_main(_args(variant, smoke_world, tmp_path)) == 0
+    run = _run_dir(tmp_path, variant)
+    done = json.loads((run / "done.json").read_text())
+    assert done["steps"] == 4 and done["world_size"] == 1, kind
+    ckpt = load_checkpoint(run / "checkpoints" / "last.pt")  # weights_only=True
+    assert ckpt["epoch"] == 2 and ckpt["step"] == 4
+    assert ("pose" in ckpt) == (sources is not None and variant != "monodepth2_s")
+    assert load_checkpoint(run / "checkpoints" / "best.pt")["epoch"] in (1, 2)
+    assert ckpt["config"]["variant"] == variant
+    assert all(torch.isfinite(v).all() for v in ckpt["depth"].values() if v.is_floating_point())
+    losses = _curve(run, "train/loss")
+    assert [s for s, _ in losses] == [1, 2, 3, 4] and all(math.isfinite(v) for _, v in losses)
+    final = {k: v for k, v in _curve(run, "mask/final")}
+    assert all(0.0 <= v <= 1.0 for v in final.values())
+    assert math.isfinite(done["final_val"][done["selection_metric"]])
+    assert [s for s, _ in _curve(run, f"val/{done['selection_metric']}")] == [0, 2, 4]
+    snapshots = sorted(p.name for p in (run / "snapshots").glob("*.npz")) if sources else []
+    if sources is None:
+        assert not (run / "snapshots").exists()
+    else:
+        assert snapshots == ["pe_epoch000.npz", "pe_epoch001.npz", "pe_epoch002.npz"]
+        snap = load_snapshot(run / "snapshots" / "pe_epoch002.npz")
+        assert snap["errors"].shape == (sources, 64, 192) and int(snap["epoch"]) == 2
+        mu, sigma = float(snap["mu"]), float(snap["sigma"])
+        assert snap["bounds"] == pytest.approx([mu - sigma, mu + 0.5 * sigma], rel=1e-5)
+
+
+KILLER = textwrap.dedent("""
+    import os, signal, sys
+    import torch
+    import dipe.objective as objective
+    from dipe.cli import main
+    original = objective.DiPEObjective.__call__
+    calls = [0]
+    def dying(self, *args, **kwargs):
+        if torch.is_grad_enabled():
+            calls[0] += 1
+            if calls[0] == 4:  # the second step of epoch 2, after the first checkpoint
+                os.kill(os.getpid(), signal.SIGKILL)
+        return original(self, *args, **kwargs)
+    objective.DiPEObjective.__call__ = dying
+    sys.exit(main(sys.argv[1:]))
+""")
+
+
+def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_world, tmp_path):
+    epochs = "train.epochs=3"
+    straight, killed = tmp_path / "straight", tmp_path / "killed"
+    assert cli_main(_args("dipe", smoke_world, straight, epochs)) == 0
+
+    script = tmp_path / "killer.py"
+    script.write_text(KILLER)
+    proc = subprocess.run([sys.executable, str(script), *_args("dipe", smoke_world, killed, epochs)],
+                          cwd=REPO, capture_output=True, text=True)
+    assert proc.returncode == -9, proc.stderr[-2000:]  # SIGKILL
+    run = _run_dir(killed, "dipe")
+    assert load_checkpoint(run / "checkpoints" / "last.pt")["epoch"] == 1
+    assert not (run / "done.json").exists()
+    assert max(s for s, _ in _curve(run, "train/loss")) == 3  # logged past the checkpoint
+
+    assert cli_main(_args("dipe", smoke_world, killed, epochs)) == 0  # the same command again
+    done = json.loads((run / "done.json").read_text())
+    assert done["resumed_from_epoch"] == 1 and done["steps"] == 6
+    a = load_checkpoint(_run_dir(straight, "dipe") / "checkpoints" / "last.pt")
+    b = load_checkpoint(run / "checkpoints" / "last.pt")
+    for net in ("depth", "pose"):
+        for key in a[net]:
+            assert torch.equal(a[net][key], b[net][key]), f"{net}.{key}"
+    assert a["val"] == b["val"]
+    assert _curve(_run_dir(straight, "dipe"), "train/loss") == _curve(run, "train/loss")
+    for name in ("pe_epoch000.npz", "pe_epoch003.npz"):
+        sa = load_snapshot(_run_dir(straight, "dipe") / "snapshots" / name)
+        sb = load_snapshot(run / "snapshots" / name)
+        assert np.array_equal(sa["errors"], sb["errors"])
+
+    mtime = (run / "checkpoints" / "last.pt").stat().st_mtime_ns
+    assert cli_main(_args("dipe", smoke_world, killed, epochs)) == 0  # finished: not retrained
+    assert (run / "checkpoints" / "last.pt").stat().st_mtime_ns == mtime
+
+
+def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world, tmp_path,
+                                                                      monkeypatch, capsys):
+    original = objective.DiPEObjective.__call__
+    calls = [0]
+
+    def poisoned(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        if torch.is_grad_enabled():
+            calls[0] += 1
+            if calls[0] == 3:  # the first step of epoch 2
+                out.terms["photometric/1"] = torch.tensor(float("nan"))
+                out.loss = out.loss * float("nan")
+        return out
+
+    monkeypatch.setattr(objective.DiPEObjective, "__call__", poisoned)
+    assert cli_main(_args("dipe", smoke_world, tmp_path)) == 1
+    message = capsys.readouterr().err
+    assert "step 3" in message and "'photometric/1' = nan" in message and "last.pt" in message
+    run = _run_dir(tmp_path, "dipe")
+    ckpt = load_checkpoint(run / "checkpoints" / "last.pt")
+    assert ckpt["epoch"] == 1 and ckpt["step"] == 2
+    assert all(torch.isfinite(v).all() for net in ("depth", "pose") for v in ckpt[net].values()
+               if v.is_floating_point())
+    assert not (run / "done.json").exists()
+    monkeypatch.setattr(objective.DiPEObjective, "__call__", original)
+    assert cli_main(_args("dipe", smoke_world, tmp_path)) == 0  # resumes from that checkpoint
+    assert json.loads((run / "done.json").read_text())["resumed_from_epoch"] == 1
+
+
+def test_torchrun_two_gloo_ranks_train_a_smoke_variant_on_the_cpu(smoke_world, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "LOCAL_RANK")}
+    env["CUDA_VISIBLE_DEVICES"] = ""
+    proc = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone",
+                           "--nproc_per_node", "2", "-m", "dipe",
+                           *_args("dipe", smoke_world, tmp_path)],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    run = _run_dir(tmp_path, "dipe")
+    done = json.loads((run / "done.json").read_text())
+    assert done["world_size"] == 2 and done["replicas_in_sync"] and done["steps"] == 4
+    assert load_checkpoint(run / "checkpoints" / "last.pt")["world_size"] == 2
+    assert [s for s, _ in _curve(run, "train/loss")] == [1, 2, 3, 4]  # rank 0 logs, once
