@@ -214,6 +214,11 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 what = "all metrics" if len(keys) == n_keys else ", ".join(keys)
                 parts.append(f"{region}: {what}" if region else what)
             missing.append(f"{file.path} (lacks {'; '.join(parts)})")
+    profiles = sorted({str(f.data["profile"]) for f in files.values()
+                       if f.data is not None and f.data.get("profile") is not None})
+    if len(profiles) > 1:
+        notes = (*notes, "Warning: the metrics files come from different profiles ("
+                 + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable.")
     title = (f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
              ) + (f": {table.caption}" if table.caption else "")
     return Table(id=table.id, title=title, protocol=table.protocol, metrics=table.metrics,

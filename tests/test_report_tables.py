@@ -1,0 +1,296 @@
+"""Tables from reproduced metrics: the metrics JSON as dipe.evaluate writes it, missing files,
+the Markdown rendering and the files written."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dipe.io import atomic_write_json, read_json
+from dipe.report.paper import load_paper_numbers
+from dipe.report.results import (load_metrics, metric_interval, metric_value, metrics_path,
+                                 region_amount, region_percent)
+from dipe.report.tables import (DASH, build_table, build_tables, render_markdown, table_filename,
+                                write_tables)
+
+evaluate = pytest.importorskip("dipe.evaluate")
+from dipe.evaluate.benchmark import BenchmarkProtocol  # noqa: E402
+from dipe.evaluate.eigen import EigenProtocol  # noqa: E402
+from dipe.evaluate.odometry import OdometryProtocol  # noqa: E402
+from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_paper_numbers()
+
+
+def _header(protocol: str, variant: str) -> dict:
+    """The top-level keys ``dipe.evaluate.run.evaluate`` writes around a protocol's summary."""
+    return {"protocol": protocol, "variant": variant, "label": variant, "profile": "smoke",
+            "supervision": "mono", "scaling": "median: per image",
+            "checkpoint": {"path": "runs/smoke/x/checkpoints/best.pt", "kind": "best",
+                           "epoch": 1, "step": 2}}
+
+
+def _images(seed: int, n: int = 6, shape=(30, 40)):
+    rng = np.random.default_rng(seed)
+    for i in range(n):
+        gt = rng.uniform(2.0, 60.0, shape).astype(np.float32)
+        gt[rng.random(shape) < 0.3] = 0.0
+        pred = gt * rng.uniform(0.7, 1.4, shape).astype(np.float32) + 0.1
+        labels = np.zeros(shape, np.uint8)
+        labels[10:20, 5 + i:15 + i] = 1 + i % 5
+        yield gt, pred, labels
+
+
+def eigen_json(variant: str, seed: int = 0) -> dict:
+    protocol = EigenProtocol(crop=False)
+    for gt, pred, _ in _images(seed):
+        protocol.add(gt, pred)
+    return {**_header("eigen", variant), **protocol.summary(bootstrap_samples=30)}
+
+
+def regions_json(variant: str, seed: int = 0) -> dict:
+    protocol = RegionProtocol(KITTI_REGIONS, crop=False)
+    for gt, pred, labels in _images(seed):
+        protocol.add(gt, pred, labels)
+    return {**_header("regions", variant), **protocol.summary(bootstrap_samples=30)}
+
+
+def benchmark_json(variant: str) -> dict:
+    protocol = BenchmarkProtocol(scale_images=3)
+    for gt, pred, _ in _images(1):
+        protocol.add(gt, pred)
+    return {**_header("benchmark", variant), **protocol.summary(bootstrap_samples=30)}
+
+
+def odometry_json(variant: str) -> dict:
+    rng = np.random.default_rng(2)
+    sequences = {}
+    for seq in (9, 10):
+        protocol = OdometryProtocol()
+        for _ in range(4):
+            poses = np.tile(np.eye(4), (5, 1, 1))
+            poses[:, 2, 3] = np.arange(5) * 1.0
+            pred = poses.copy()
+            pred[:, :3, 3] += rng.normal(0, 0.05, (5, 3)) * (np.arange(5) > 0)[:, None]
+            protocol.add(poses, pred)
+        sequences[f"{seq:02d}"] = protocol.summary(bootstrap_samples=30)
+    return {**_header("odometry", variant), "sequences": sequences, "snippet_length": 5}
+
+
+def write_metrics(results: Path, protocol: str, variant: str, data: dict) -> dict:
+    atomic_write_json(metrics_path(results, protocol, variant), data)
+    return read_json(metrics_path(results, protocol, variant))  # what the report will read
+
+
+# ------------------------------------------------------------------------------------------
+# The accessors on the evaluator's JSON
+# ------------------------------------------------------------------------------------------
+def test_accessors_read_the_evaluators_eigen_json(tmp_path):
+    written = eigen_json("dipe")
+    data = write_metrics(tmp_path, "eigen", "dipe", written)
+    for metric in ("abs_rel", "a1", "rmse_log"):
+        assert metric_value(data, metric) == pytest.approx(written["metrics"][metric])
+        lo, hi = metric_interval(data, metric)
+        assert (lo, hi) == pytest.approx(tuple(written["intervals"][metric]))
+        assert lo <= metric_value(data, metric) <= hi
+    assert metric_value(data, "silog") is None and metric_interval(data, "silog") is None
+
+
+def test_accessors_read_regions_and_sequences(tmp_path):
+    regions = write_metrics(tmp_path, "regions", "dipe", regions_json("dipe"))
+    for region in ("background", "dynamic", "cyclist"):
+        entry = regions["regions"][region]
+        assert metric_value(regions, "abs_rel", region=region) == pytest.approx(entry["metrics"]["abs_rel"])
+        assert region_amount(regions, region) == entry["amount"]
+        assert region_percent(regions, region) == pytest.approx(entry["percent"])
+    total = region_amount(regions, "background") + region_amount(regions, "dynamic")
+    assert total == regions["total_pixels"]
+    assert metric_value(regions, "abs_rel", region="nowhere") is None
+    odometry = write_metrics(tmp_path, "odometry", "odom_dipe_2", odometry_json("odom_dipe_2"))
+    for seq in ("09", "10", "9"):  # "9" is another spelling of the sequence
+        expected = odometry["sequences"][seq.zfill(2)]
+        assert metric_value(odometry, "ate_mean", sequence=seq) == pytest.approx(expected["ate_mean"])
+        assert metric_value(odometry, "ate_std", sequence=seq) == pytest.approx(expected["ate_std"])
+    assert metric_interval(odometry, "ate_mean", sequence="09") == pytest.approx(
+        tuple(odometry["sequences"]["09"]["intervals"]["ate_mean"]))
+    assert metric_value(odometry, "ate_mean", sequence="11") is None
+
+
+def test_null_and_non_numbers_read_as_missing():
+    data = {"metrics": {"abs_rel": None, "rmse": "3.0", "a1": True, "a2": float("nan")},
+            "intervals": {"abs_rel": [0.1], "rmse": [None, 1.0]},
+            "regions": {"slow": {"metrics": None, "amount": 0}}}
+    for metric in ("abs_rel", "rmse", "a1", "a2", "a3"):
+        assert metric_value(data, metric) is None
+    assert metric_interval(data, "abs_rel") is None and metric_interval(data, "rmse") is None
+    assert metric_value(data, "abs_rel", region="slow") is None
+    assert region_amount(data, "slow") == 0
+
+
+def test_load_metrics_reports_missing_and_unreadable(tmp_path):
+    missing = load_metrics(tmp_path, "eigen", "dipe")
+    assert missing.data is None and missing.problem == "missing"
+    path = metrics_path(tmp_path, "eigen", "dipe")
+    path.parent.mkdir(parents=True)
+    path.write_text("{not json")
+    broken = load_metrics(tmp_path, "eigen", "dipe")
+    assert broken.data is None and broken.problem.startswith("unreadable")
+    path.write_text("[1, 2]")
+    assert load_metrics(tmp_path, "eigen", "dipe").problem == "not a JSON object"
+
+
+# ------------------------------------------------------------------------------------------
+# Building tables
+# ------------------------------------------------------------------------------------------
+def test_table_i_puts_the_reproduced_value_beside_the_papers(tmp_path, paper):
+    data = write_metrics(tmp_path, "eigen", "dipe", eigen_json("dipe"))
+    table = build_table(paper.table("I"), {"dipe": data}, {"dipe": "DiPE"})
+    row = table.row(variant="dipe")
+    assert row.status == "reproduced"
+    cell = row.cells["abs_rel"]
+    assert cell.reproduced == pytest.approx(data["metrics"]["abs_rel"])
+    assert cell.interval == pytest.approx(tuple(data["intervals"]["abs_rel"]))
+    assert cell.paper == 0.112
+    assert table.row(label="Eigen et al.").status == "paper only"
+    assert table.row(variant="monodepth2_m").status == "missing"
+    text = render_markdown(table)
+    lo, hi = data["intervals"]["abs_rel"]
+    expected = f"{data['metrics']['abs_rel']:.3f} [{lo:.3f}, {hi:.3f}] (paper 0.112)"
+    assert expected in text
+    assert f"{DASH} (paper 0.115)" in text  # Monodepth2 (M): no metrics
+    assert "(paper 0.203)" in text  # Eigen et al.: the paper's value only
+
+
+def test_missing_metrics_never_crash_nor_invent(tmp_path, paper):
+    tables = build_tables(tmp_path, paper)  # nothing under results/metrics at all
+    assert [t.id for t in tables] == list(paper.tables)
+    for table in tables:
+        spec = paper.table(table.id)
+        assert all(c.reproduced is None for r in table.rows for c in r.cells.values())
+        assert {r.status for r in table.rows if r.variant} == {"missing"}
+        assert len(table.missing) == len(spec.variants())
+        for variant in spec.variants():
+            assert any(f"metrics/{spec.protocol}/{variant}.json (missing)" in m for m in table.missing)
+        text = render_markdown(table)
+        assert "Missing metrics" in text
+        # every reproduced-by row shows the dash, never a number of ours
+        for row in table.rows:
+            if row.variant:
+                line = next(ln for ln in text.splitlines() if f"`{row.variant}`" in ln)
+                assert DASH in line
+
+
+def test_partial_region_metrics_are_named(tmp_path, paper):
+    data = regions_json("dipe")
+    data["regions"] = {"background": data["regions"]["background"]}  # only the background
+    table = build_table(paper.table("IV"), {"dipe": data})
+    assert table.row(variant="dipe", region="background").status == "reproduced"
+    assert table.row(variant="dipe", region="dynamic").status == "missing"
+    note = next(m for m in table.missing if "dipe.json" in m and "baseline2" not in m)
+    assert "lacks dynamic: all metrics" in note and "background" not in note
+
+
+def test_table_iv_regions_carry_the_reproduced_amounts(tmp_path, paper):
+    data = write_metrics(tmp_path, "regions", "dipe", regions_json("dipe"))
+    table = build_table(paper.table("IV"), {"dipe": data})
+    info = {r.name: r for r in table.regions}
+    assert info["background"].paper_pixels_k == 11379 and info["background"].paper_percent == 96.29
+    assert info["dynamic"].pixels == data["regions"]["dynamic"]["amount"]
+    assert info["dynamic"].percent == pytest.approx(data["regions"]["dynamic"]["percent"])
+    row = table.row(variant="dipe", region="similar")
+    assert row.cells["rmse"].reproduced == pytest.approx(data["regions"]["similar"]["metrics"]["rmse"])
+    assert row.cells["rmse"].paper == 10.956
+    text = render_markdown(table)
+    assert f"ours {data['regions']['dynamic']['amount']:,} px" in text
+    assert "paper 11379k, 96.29%" in text
+
+
+def test_table_v_shows_mean_and_std_per_sequence(tmp_path, paper):
+    data = write_metrics(tmp_path, "odometry", "odom_dipe_5", odometry_json("odom_dipe_5"))
+    table = build_table(paper.table("V"), {"odom_dipe_5": data})
+    row = table.row(variant="odom_dipe_5")
+    s09 = data["sequences"]["09"]
+    assert row.cells["09/ate_mean"].reproduced == pytest.approx(s09["ate_mean"])
+    assert row.cells["10/ate_std"].paper == 0.008
+    text = render_markdown(table)
+    assert f"{s09['ate_mean']:.3f} ± {s09['ate_std']:.3f}" in text
+    assert "(paper 0.012 ± 0.006)" in text
+    assert table.row(label="Monodepth2").variant is None
+
+
+def test_table_ii_benchmark(tmp_path, paper):
+    data = write_metrics(tmp_path, "benchmark", "benchmark_dipe", benchmark_json("benchmark_dipe"))
+    table = build_table(paper.table("II"), {"benchmark_dipe": data})
+    row = table.row(variant="benchmark_dipe")
+    assert row.cells["silog"].reproduced == pytest.approx(data["metrics"]["silog"])
+    text = render_markdown(table)
+    assert "(paper 14.84)" in text and "sqErrorRel" in text and "iRMSE" in text
+
+
+def test_f_sweep_has_no_paper_values(tmp_path, paper):
+    metrics = {v: eigen_json(v, seed=i) for i, v in enumerate(["dipe_f1000", "dipe", "dipe_f0125"])}
+    table = build_table(paper.table("f_sweep"), metrics)
+    assert [r.columns["f"] for r in table.rows] == [1.0, 0.5, 0.25, 0.125]
+    assert table.row(variant="dipe_f0500").status == "missing"
+    text = render_markdown(table)
+    assert "paper" not in text.split("\n\n")[1]  # the table body quotes no paper value
+    assert "dipe_f0500.json (missing)" in text
+
+
+def test_include_paper_only_false_keeps_our_rows(paper):
+    table = build_table(paper.table("I"), {}, include_paper_only=False)
+    assert [r.variant for r in table.rows] == ["dorn", "monodepth2_s", "monodepth2_m", "dipe"]
+
+
+def test_labels_name_our_reimplementations(paper):
+    table = build_table(paper.table("I"), {}, {"monodepth2_m": "Monodepth2-M (our re-implementation)"})
+    text = render_markdown(table)
+    assert "`monodepth2_m` Monodepth2-M (our re-implementation)" in text
+
+
+def test_notes_and_markers(paper):
+    text = render_markdown(build_table(paper.table("I"), {}, notes=["Reproduced under `smoke`."]))
+    assert "Gordon et al. ‡" in text and 'printed "0959"' in text
+    assert "SfMLearner †" in text and "Monodepth R50 †" in text
+    assert "Reproduced under `smoke`." in text
+
+
+@pytest.mark.parametrize("table_id", ["I", "II", "III", "IV", "V", "VI", "f_sweep"])
+def test_markdown_rows_have_the_headers_width(paper, table_id):
+    table = build_table(paper.table(table_id), {v: eigen_json(v) for v in paper.table(table_id).variants()[:1]})
+    lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
+    widths = {len(re.findall(r"(?<!\\)\|", ln)) for ln in lines}
+    assert len(widths) == 1
+    assert len(lines) == 2 + len(table.rows)
+
+
+def test_write_tables_writes_each_file_atomically(tmp_path, paper):
+    write_metrics(tmp_path, "eigen", "dipe", eigen_json("dipe"))
+    paths = write_tables(tmp_path, paper)
+    names = sorted(p.name for p in paths)
+    assert names == sorted([f"table_{n}.md" for n in range(1, 7)] + ["table_f_sweep.md"])
+    assert table_filename("IV") == "table_4.md"
+    folder = tmp_path / "tables"
+    assert sorted(p.name for p in folder.iterdir()) == names  # no temporary files left
+    assert "(paper 0.112)" in (folder / "table_1.md").read_text()
+    assert (folder / "table_3.md").read_text().count("`dipe`") == 1
+
+
+def test_metrics_from_different_profiles_are_flagged(paper):
+    a, b = eigen_json("dipe"), eigen_json("monodepth2_m")
+    b["profile"] = "mini"
+    table = build_table(paper.table("I"), {"dipe": a, "monodepth2_m": b})
+    assert any("different profiles" in n and "mini" in n and "smoke" in n for n in table.notes)
+    assert not any("different profiles" in n
+                   for n in build_table(paper.table("I"), {"dipe": a}).notes)
+
+
+def test_bad_metrics_argument_is_a_clear_error(paper):
+    with pytest.raises(TypeError, match="metrics for 'dipe'"):
+        build_table(paper.table("I"), {"dipe": [1, 2, 3]})
