@@ -5,21 +5,21 @@ ground truth).
 Metrics follow the Eigen protocol's rules without its crop: the prediction is resized to the
 ground truth's size, only pixels with GT in (min_depth, max_depth] count, monocular predictions are
 median-scaled per image (stereo and depth-supervised ones are metric already), predictions are
-clamped to [min_depth, max_depth], and the per-image metrics are averaged over images.
+clamped to [min_depth, max_depth], and the per-image metrics (``dipe.metrics.depth_errors``, the
+evaluator's) are averaged over images.
 """
 
 from __future__ import annotations
 
 from typing import Any, Iterable, Mapping, Sequence
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch.utils.data import default_collate
 from tqdm.auto import tqdm
 
-__all__ = ["collate", "depth_errors", "image_depth_errors", "validate", "DEPTH_METRICS"]
-
-DEPTH_METRICS = ("abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3")
+__all__ = ["collate", "image_depth_errors", "validate"]
 
 
 def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -36,21 +36,6 @@ def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def depth_errors(gt: torch.Tensor, pred: torch.Tensor) -> dict[str, float]:
-    """The seven standard depth metrics of valid pixels ``gt`` (N,) and ``pred`` (N,), metres."""
-    gt, pred = gt.double(), pred.double()
-    ratio = torch.maximum(gt / pred, pred / gt)
-    return {
-        "abs_rel": float(((gt - pred).abs() / gt).mean()),
-        "sq_rel": float(((gt - pred) ** 2 / gt).mean()),
-        "rmse": float(((gt - pred) ** 2).mean().sqrt()),
-        "rmse_log": float(((gt.log() - pred.log()) ** 2).mean().sqrt()),
-        "a1": float((ratio < 1.25).double().mean()),
-        "a2": float((ratio < 1.25 ** 2).double().mean()),
-        "a3": float((ratio < 1.25 ** 3).double().mean()),
-    }
-
-
 def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scaling: bool,
                        min_depth: float = 1e-3, max_depth: float = 80.0) -> dict[str, float] | None:
     """Metrics of one image: ``depth_gt`` (H0,W0) metres (0 = none), ``pred`` (H,W) at network
@@ -61,10 +46,13 @@ def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scalin
     valid = (gt > min_depth) & (gt <= max_depth)
     if not bool(valid.any()):
         return None
-    g, p = gt[valid], pred[valid]
+    from dipe.metrics import depth_errors
+
+    g = gt[valid].double().cpu().numpy()
+    p = pred[valid].double().cpu().numpy()
     if median_scaling:
-        p = p * (g.median() / p.median().clamp_min(1e-12))
-    return depth_errors(g, p.clamp(min_depth, max_depth))
+        p = p * (np.median(g) / max(np.median(p), 1e-12))
+    return depth_errors(g, np.clip(p, min_depth, max_depth))
 
 
 @torch.no_grad()
