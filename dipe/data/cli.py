@@ -1,0 +1,85 @@
+"""``python -m dipe data ...``: split lists, ground-truth export and dataset checks.
+
+    python -m dipe data splits --download [--trust-on-first-use] [--group eigen ...] [--force]
+    python -m dipe data splits --from-cityscapes     (build the Cityscapes lists from the folder)
+    python -m dipe data export-gt                    (<splits>/eigen/gt_depths.npz)
+    python -m dipe data check [--split train ...]    (every sample's files exist; counts)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from dipe.cli import add_common
+from dipe.config import load_config
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="data_command", required=True, metavar="ACTION")
+    splits = sub.add_parser("splits", help="fetch the published split lists, or build Cityscapes' lists")
+    add_common(splits, variant=False)
+    mode = splits.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--download", action="store_true",
+                      help="fetch Monodepth2's and the DiPE authors' lists and labels (checksummed)")
+    mode.add_argument("--from-cityscapes", action="store_true",
+                      help="write cityscapes/{train,val,test}_files.txt from the Cityscapes folder")
+    splits.add_argument("--trust-on-first-use", action="store_true",
+                        help="install files without a pinned SHA-256 and record the hash seen")
+    splits.add_argument("--group", action="append", default=None,
+                        help="only these groups (eigen_zhou, eigen, benchmark, odom, cityscapes, motion_labels)")
+    splits.add_argument("--force", action="store_true", help="download again files already recorded")
+
+    export = sub.add_parser("export-gt", help="export the Eigen test ground truth (gt_depths.npz)")
+    add_common(export, variant=False)
+
+    check = sub.add_parser("check", help="check that every sample of a variant's splits exists")
+    add_common(check)
+    check.add_argument("--split", action="append", default=None, choices=("train", "val", "test"))
+
+
+def main(args: argparse.Namespace) -> int:
+    from dipe.data.errors import DataError
+
+    try:
+        return _run(args)
+    except DataError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace) -> int:
+    cfg = load_config(getattr(args, "variant", "dipe"), args.profile, args.overrides, args.params)
+    if args.data_command == "splits":
+        if args.download:
+            from dipe.data.download import download_splits
+
+            result = download_splits(cfg.data_path, args.group, args.trust_on_first_use, args.force)
+            print(f"installed {len(result['installed'])}, already present {len(result['skipped'])}, "
+                  f"hashes recorded on first use {len(result['recorded'])} "
+                  f"({cfg.data_path('splits') / 'splits.sha256'})")
+            return 0
+        from dipe.data.splits import cityscapes_split_lines, write_split_file
+
+        lines = cityscapes_split_lines(cfg.data_path("cityscapes"))
+        for split, split_lines in lines.items():
+            path = write_split_file(cfg.data_path("splits") / "cityscapes" / f"{split}_files.txt", split_lines)
+            print(f"{path}: {len(split_lines)} lines")
+        return 0
+    if args.data_command == "export-gt":
+        from dipe.data.eval import export_eigen_gt
+
+        print(export_eigen_gt(cfg))
+        return 0
+    from dipe.data.datasets import build_dataset
+
+    for split in args.split or ("train", "val", "test"):
+        try:
+            dataset = build_dataset(cfg, split)
+        except Exception as err:  # report every split, then fail
+            print(f"{cfg.method.dataset} {split}: {err}", file=sys.stderr)
+            return 2
+        print(f"{cfg.method.dataset} {split}: {len(dataset)} samples, frames {list(dataset.options.offsets)}")
+    return 0

@@ -1,0 +1,277 @@
+"""The torch datasets: one ``FrameDataset`` over any ``FrameSource``, and ``build_dataset(cfg, ...)``.
+
+An item (see docs/contracts.md, "Data"):
+
+- ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) float32 in [0,1], frames in
+  ``cfg.method.frames`` order, flipped with the sample, not jittered;
+- ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame;
+- ``"K"``: (4,4) float32 pixel intrinsics at network resolution;
+- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4);
+- depth supervision: ``"depth_target"`` (1,H,W) sparse metric depth, 0 = none;
+- ``with_depth``: ``"depth_gt"`` (1,H0,W0) metres, 0 = none;
+- ``"index"``: int; ``"flipped"``: bool.
+
+OpenCV threads are off in this process and in every worker (``worker_init_fn``), so several
+DataLoader workers use one core each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import cv2
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from dipe.data.augment import apply_jitter, build_pyramid, flip_intrinsics, resize_sparse_depth, sample_jitter
+from dipe.data.calib import Camera, normalised_intrinsics
+from dipe.data.cityscapes import CityscapesSource, crop_bottom
+from dipe.data.errors import DataError, dataset_missing, split_missing
+from dipe.data.images import read_rgb, resize_image
+from dipe.data.kitti import KittiRawSource
+from dipe.data.odometry import OdometrySource
+from dipe.data.source import FrameSource
+from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
+
+cv2.setNumThreads(0)
+
+__all__ = ["FrameDataset", "DatasetOptions", "build_dataset", "build_source", "worker_init_fn",
+           "averaged_intrinsics", "DATASET_ROOTS"]
+
+# cfg.method.dataset -> the data folder (cfg.data_path name) it reads
+DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
+                 "kitti_odometry": "kitti_odometry", "cityscapes": "cityscapes"}
+
+
+def worker_init_fn(worker_id: int) -> None:
+    """DataLoader ``worker_init_fn``: one thread per worker for OpenCV and torch, numpy seeded
+    from the worker's torch seed (DataLoader seeds torch and ``random`` per worker)."""
+    cv2.setNumThreads(0)
+    torch.set_num_threads(1)
+    np.random.seed(torch.initial_seed() % 2**32)
+
+
+@dataclass(frozen=True)
+class DatasetOptions:
+    """What a FrameDataset returns. ``K_normalised``: one (3,3) normalised K for every sample
+    (``intrinsics: averaged``), else each sample's calibration."""
+
+    height: int
+    width: int
+    offsets: tuple[int, ...] = (0, -1, 1)
+    num_scales: int = 4
+    augment: bool = False
+    jitter: bool = True
+    flip: bool = True
+    stereo: bool = False
+    depth_target: bool = False
+    with_depth: bool = False
+    K_normalised: tuple[tuple[float, ...], ...] | None = None
+
+
+def _to_tensor(images: np.ndarray) -> torch.Tensor:
+    """(F,H,W,3) float32 -> (F,3,H,W) tensor."""
+    return torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))
+
+
+class FrameDataset(Dataset):
+    """Training/validation items of one split, from any FrameSource (one code path for every
+    format, the synthetic world included)."""
+
+    def __init__(self, source: FrameSource, options: DatasetOptions) -> None:
+        if options.offsets[0] != 0:
+            raise ValueError(f"FrameDataset: the first frame must be the target 0, got {options.offsets}")
+        self.source = source
+        self.options = options
+
+    def __len__(self) -> int:
+        return len(self.source)
+
+    def _read(self, path: Path, camera: Camera, index: int) -> np.ndarray:
+        """One frame as (H0,W0,3) uint8 after the dataset's crop, its size checked."""
+        image = read_rgb(path)
+        if self.source.crop_bottom_quarter:
+            image = crop_bottom(image)
+        if camera.check_size and (image.shape[1], image.shape[0]) != tuple(camera.size):
+            raise DataError(
+                f"{path}: image is {image.shape[1]}x{image.shape[0]} but its calibration "
+                f"{camera.source} says {camera.size[0]}x{camera.size[1]} "
+                f"(split line {self.source.line(index).where()})")
+        return image
+
+    def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
+                ) -> tuple[np.ndarray, tuple[int, int]]:
+        """(F,H,W,3) float32 in [0,1] at network size, and the on-disk size (W0,H0)."""
+        opts = self.options
+        stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
+        size = None
+        for i, path in enumerate(paths):
+            image = self._read(path, camera, index)
+            if size is None:
+                size = (image.shape[1], image.shape[0])
+            elif (image.shape[1], image.shape[0]) != size:
+                raise DataError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the target "
+                                f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
+            stack[i] = resize_image(image, opts.height, opts.width)
+        if flip:
+            stack = stack[:, :, ::-1]
+        images = stack.astype(np.float32)
+        images *= np.float32(1.0 / 255.0)
+        return images, size
+
+    def __getitem__(self, index: int) -> dict[str, Any]:
+        opts, source = self.options, self.source
+        flip = bool(opts.augment and opts.flip and torch.rand(()) < 0.5)
+        jitter = sample_jitter() if opts.augment and opts.jitter and torch.rand(()) < 0.5 else None
+
+        camera = source.camera(index)
+        paths = [source.frame_path(index, offset) for offset in opts.offsets]
+        images, size = self._frames(paths, camera, index, flip)
+        pyramid = build_pyramid(images, opts.num_scales)
+        color_aug = apply_jitter(pyramid[0], jitter) if jitter is not None else pyramid[0]
+
+        if opts.K_normalised is not None:
+            K_norm = np.array(opts.K_normalised, np.float64)
+        else:
+            K_norm = normalised_intrinsics(camera.K, size)
+        if flip:
+            K_norm = flip_intrinsics(K_norm)
+        K = np.eye(4, dtype=np.float32)
+        K[0, :3] = K_norm[0] * opts.width
+        K[1, :3] = K_norm[1] * opts.height
+
+        item: dict[str, Any] = {
+            "color": [_to_tensor(level) for level in pyramid],
+            "color_aug": _to_tensor(color_aug) if jitter is not None else None,
+            "K": torch.from_numpy(K),
+            "index": index,
+            "flipped": flip,
+        }
+        if item["color_aug"] is None:
+            item["color_aug"] = item["color"][0].clone()
+
+        if opts.stereo:
+            partner_camera = source.camera(index, partner=True)
+            partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
+            item["stereo_color"] = [_to_tensor(level)[0] for level in build_pyramid(partner, opts.num_scales)]
+            T = np.eye(4, dtype=np.float32)
+            T[0, 3] = -camera.baseline * (-1.0 if flip else 1.0)
+            item["stereo_T"] = torch.from_numpy(T)
+
+        if opts.depth_target or opts.with_depth:
+            depth = source.depth(index)
+            if depth.shape != (size[1], size[0]):
+                raise DataError(f"{source.line(index).where()}: depth ground truth is "
+                                f"{depth.shape[1]}x{depth.shape[0]}, the image {size[0]}x{size[1]}")
+            if flip:
+                depth = np.ascontiguousarray(depth[:, ::-1])
+            if opts.depth_target:
+                target = resize_sparse_depth(depth, opts.height, opts.width)
+                item["depth_target"] = torch.from_numpy(target[None])
+            if opts.with_depth:
+                item["depth_gt"] = torch.from_numpy(np.ascontiguousarray(depth, np.float32)[None])
+        return item
+
+
+# ----------------------------------------------------------------------------------------------
+# From the configuration
+# ----------------------------------------------------------------------------------------------
+def _require_folder(cfg: Any, name: str) -> Path:
+    path = cfg.data_path(name)
+    if not path.is_dir():
+        raise dataset_missing(name, path, cfg.data.synthetic, cfg.profile)
+    return path
+
+
+def _split_lines(cfg: Any, dataset: str, split: str) -> list:
+    splits_dir = _require_folder(cfg, "splits")
+    lines = []
+    for path in split_files(dataset, split, splits_dir):
+        if not path.is_file():
+            raise split_missing(path, cfg.data.synthetic, cfg.profile)
+        lines.extend(read_split_file(path, (3, 4) if dataset == "cityscapes" else (3,)))
+    if not lines:
+        raise DataError(f"{', '.join(map(str, split_files(dataset, split, splits_dir)))}: the split is empty")
+    return lines
+
+
+def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSource:
+    """The FrameSource of ``split`` of ``cfg.method.dataset`` (or ``dataset``)."""
+    dataset = dataset or cfg.method.dataset
+    if dataset not in DATASET_ROOTS:
+        raise DataError(f"unknown dataset {dataset!r}; known: {', '.join(DATASET_ROOTS)}")
+    root = _require_folder(cfg, DATASET_ROOTS[dataset])
+    lines = _split_lines(cfg, dataset, split)
+    if dataset in ("kitti_eigen_zhou", "kitti_benchmark"):
+        kitti_depth = cfg.data_path("kitti_depth")
+        return KittiRawSource(root, lines, cfg.data.image_ext,
+                              kitti_depth=kitti_depth if kitti_depth.is_dir() else None,
+                              prefer_annotated=dataset == "kitti_benchmark")
+    if dataset == "kitti_odometry":
+        return OdometrySource(root, lines, cfg.data.image_ext)
+    return CityscapesSource(root, lines)
+
+
+_AVERAGED: dict[tuple, tuple[tuple[float, ...], ...]] = {}
+
+
+def averaged_intrinsics(cfg: Any, dataset: str | None = None) -> tuple[tuple[float, ...], ...]:
+    """One normalised (3,3) K for the whole dataset (``intrinsics: averaged``, as Monodepth2):
+    focal lengths averaged over the training samples' calibrations, principal point at the
+    centre. Falls back to the test split's samples when there is no training list."""
+    dataset = dataset or cfg.method.dataset
+    key = (dataset, str(cfg.data_path("splits")), str(cfg.data_path(DATASET_ROOTS[dataset])))
+    if key not in _AVERAGED:
+        available = [s for s in ("train", "val", "test") if s in SPLIT_FILES[dataset]]
+        source, last_error = None, None
+        for split in available:
+            try:
+                source = build_source(cfg, split, dataset)
+                break
+            except DataError as err:
+                last_error = err
+        if source is None:
+            raise last_error  # type: ignore[misc]
+        counts: dict[Any, list[int]] = {}
+        for index in range(len(source)):
+            counts.setdefault(source.group(index), []).append(index)
+        fx = fy = 0.0
+        for members in counts.values():
+            K = source.camera(members[0]).normalised()
+            fx += K[0, 0] * len(members)
+            fy += K[1, 1] * len(members)
+        n = len(source)
+        _AVERAGED[key] = ((fx / n, 0.0, 0.5), (0.0, fy / n, 0.5), (0.0, 0.0, 1.0))
+    return _AVERAGED[key]
+
+
+def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth: bool = False) -> FrameDataset:
+    """The torch Dataset of ``split`` ("train" | "val" | "test") for ``cfg``.
+
+    ``augment`` defaults to True for "train" only (``cfg.train.jitter`` / ``cfg.train.flip`` say
+    which). The test split gives target frames only. Every frame, neighbour and partner a sample
+    needs is checked to exist before this returns.
+    """
+    if split not in ("train", "val", "test"):
+        raise ValueError(f"build_dataset: split must be train, val or test, got {split!r}")
+    method = cfg.method
+    source = build_source(cfg, split)
+    test = split == "test"
+    options = DatasetOptions(
+        height=cfg.train.height,
+        width=cfg.train.width,
+        offsets=(0,) if test else tuple(method.frames),
+        num_scales=method.num_scales,
+        augment=(split == "train") if augment is None else bool(augment),
+        jitter=cfg.train.jitter,
+        flip=cfg.train.flip,
+        stereo=method.supervision == "stereo" and not test,
+        depth_target=method.supervision == "depth" and not test,
+        with_depth=with_depth,
+        K_normalised=averaged_intrinsics(cfg) if method.intrinsics == "averaged" else None,
+    )
+    source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)
+    return FrameDataset(source, options)
