@@ -243,10 +243,7 @@ class _Run:
             if int(checkpoint.get("world_size", 1)) != ctx.world_size:
                 self._say(f"resuming a run of {checkpoint.get('world_size')} ranks on "
                           f"{ctx.world_size}: the data order differs from an uninterrupted run")
-            run_state.restore_rng(checkpoint["rng"])
             self._say(f"resuming after epoch {start_epoch} (step {step}) from {self.paths['last']}")
-        else:
-            _seed_everything(derived_seed("run", cfg.train.seed, ctx.rank))
 
         network = module
         if ctx.distributed:
@@ -274,6 +271,12 @@ class _Run:
                                         cfg.method.outlier_upper)
             save_snapshot(self.paths["run"], epoch, step, cfg.train.snapshot_index, data)
 
+        # Random state: seeded (fresh) or restored (resume) last, so that nothing set up above
+        # (DDP, dvclive, loaders) can shift what the epochs draw.
+        if checkpoint is not None:
+            run_state.restore_rng(checkpoint["rng"])
+        else:
+            _seed_everything(derived_seed("run", cfg.train.seed, ctx.rank))
         initial_val: dict[str, float] = {}
         if checkpoint is None:
             if ctx.is_main:
