@@ -199,7 +199,8 @@ class Projection(NamedTuple):
 def project(points: torch.Tensor, K: torch.Tensor, transform: torch.Tensor, height: int,
             width: int) -> Projection:
     """Homogeneous target-camera points ``(B,4,H*W)`` -> their :class:`Projection` in a source
-    camera with intrinsics ``K`` (B,4,4) after ``transform = T_{t->s}`` (B,4,4).
+    camera with intrinsics ``K`` (B,4,4) after ``transform = T_{t->s}`` (B,4,4); ``height`` and
+    ``width`` are the target's and the source's size (the same pyramid level).
 
     ``p_s ~ K T p``: ``u = x/z``, ``v = y/z`` with ``z`` clamped below at 1e-7 (a point behind the
     camera then lands far outside the image; :func:`dipe.masks.principled_mask` excludes it).

@@ -4,9 +4,10 @@ Every mask is a boolean tensor computed from detached inputs: no gradient flows 
 neither through the pixels it selects nor through the statistics (μ, σ) it is built from.
 Shapes: ``errors`` (B,S,H,W) is one photometric error map ``P_s`` per source view s.
 
-- :func:`principled_mask` (Eq. 6): the reprojected point lies inside the source image (between
-  the centres of its border pixels, where bilinear sampling needs no padding) and in front of
-  the source camera.
+- :func:`principled_mask` (Eq. 6): the reprojected point lies inside the source image box
+  (``-0.5 <= u <= W - 0.5``, ``-0.5 <= v <= H - 0.5`` in :mod:`dipe.geometry`'s pixel
+  coordinates: the image's own extent, so float noise on a border row's centre does not drop it)
+  and in front of the source camera.
 - :func:`auto_mask` (Eq. 7, the paper's form, per source): ``P_s < PE(I_t, I_s)``, strict.
 - :func:`min_reprojection_mask` (Eq. 8): ``P_s <= min_s' P_s'``; ties keep every tied source.
 - :func:`outlier_mask` (Eqs. 1-3): ``μ - lσ < P_s < μ + uσ``, strict, with μ and σ the mean and
@@ -41,13 +42,20 @@ def _check_errors(errors: torch.Tensor, name: str = "errors") -> None:
 
 
 @torch.no_grad()
-def principled_mask(coords: torch.Tensor, source_depth: Optional[torch.Tensor] = None) -> torch.Tensor:
-    """Normalised sampling coordinates (B,H,W,2) -> (B,1,H,W) bool: ``-1 <= x <= 1`` and
-    ``-1 <= y <= 1`` and, if ``source_depth`` (B,1,H,W) is given, ``source_depth > 0``."""
+def principled_mask(coords: torch.Tensor, source_depth: Optional[torch.Tensor] = None,
+                    source_size: Optional[tuple[int, int]] = None) -> torch.Tensor:
+    """Normalised sampling coordinates (B,H,W,2) (``x = 2u/(W_s-1) - 1``, as
+    :func:`dipe.geometry.project` makes them) -> (B,1,H,W) bool: the point is inside the source
+    image box ``|x| <= 1 + 1/(W_s-1)``, ``|y| <= 1 + 1/(H_s-1)`` (half a pixel beyond the border
+    pixels' centres) and, if ``source_depth`` (B,1,H,W) is given, ``source_depth > 0``.
+    ``source_size`` (H_s, W_s) defaults to the target's (H, W)."""
     if coords.dim() != 4 or coords.shape[-1] != 2:
         raise ValueError(f"coords has shape {tuple(coords.shape)}: expected (B,H,W,2)")
     coords = coords.detach()
-    inside = (coords.abs() <= 1.0).all(dim=-1).unsqueeze(1)
+    height, width = source_size if source_size is not None else coords.shape[1:3]
+    limit_x = 1.0 + 1.0 / max(width - 1, 1)
+    limit_y = 1.0 + 1.0 / max(height - 1, 1)
+    inside = ((coords[..., 0].abs() <= limit_x) & (coords[..., 1].abs() <= limit_y)).unsqueeze(1)
     if source_depth is not None:
         inside = inside & (source_depth.detach() > 0)
     return inside
