@@ -175,7 +175,12 @@ def save_authors_checkpoint(models, folder: str | Path, height: int, width: int,
         pose_state = models.pose.state_dict()
         atomic_torch_save({f"encoder.{k}": v for k, v in models.pose.encoder.state_dict().items()},
                           folder / "pose_encoder.pth")
-        atomic_torch_save({f"{theirs}.{leaf}": pose_state[f"{ours}.{leaf}"]
-                           for theirs, ours in POSE_DECODER_KEYS for leaf in ("weight", "bias")},
-                          folder / "pose.pth")
+        pose = {f"{theirs}.{leaf}": pose_state[f"{ours}.{leaf}"]
+                for theirs, ours in POSE_DECODER_KEYS for leaf in ("weight", "bias")}
+        if models.pose.num_input_images == 2 and models.pose.decoder.num_outputs == 1:
+            # pair mode: the released layout has two outputs; the second is unused (zeros here)
+            for leaf in ("weight", "bias"):
+                value = pose[f"net.3.{leaf}"]
+                pose[f"net.3.{leaf}"] = torch.cat([value, torch.zeros_like(value)])
+        atomic_torch_save(pose, folder / "pose.pth")
     return folder
