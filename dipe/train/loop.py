@@ -406,8 +406,8 @@ class _Window:
 
     def add(self, output: Any, samples: int, seconds: float) -> None:
         values = {"train/loss": float(output.loss.detach())}
-        values.update({f"train/{k}": float(v) for k, v in output.terms.items()})
-        values.update({f"mask/{k}": float(v) for k, v in (output.mask_fraction or {}).items()})
+        values.update({f"train/{_flat(k)}": float(v) for k, v in output.terms.items()})
+        values.update({f"mask/{_flat(k)}": float(v) for k, v in (output.mask_fraction or {}).items()})
         for key, value in values.items():
             self.sums[key] = self.sums.get(key, 0.0) + value
         self.count += 1
@@ -422,6 +422,12 @@ class _Window:
 
     def reset_rate(self) -> None:
         self.sums, self.count, self.samples, self.seconds = {}, 0, 0, 0.0
+
+
+def _flat(name: str) -> str:
+    """``"photometric/0"`` -> ``"photometric_0"``: a curve name that is not also a folder of
+    curves (``train/photometric`` is the total; dvclive's summary cannot hold both)."""
+    return str(name).replace("/", "_")
 
 
 def _serialise(obj: Any) -> bytes:
