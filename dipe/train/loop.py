@@ -130,11 +130,19 @@ def _configure_determinism(cfg: Config, ctx: DistContext) -> None:
 
 def _datasets(cfg: Config) -> tuple[Any, Any]:
     """The training split (augmented as the config says) and the validation split (plain, with
-    depth ground truth) from ``dipe.data``."""
+    depth ground truth where the dataset has it: KITTI odometry has none, and its runs are
+    selected by the validation loss) from ``dipe.data``."""
     from dipe.data import build_dataset
+    from dipe.data.errors import DataError
 
-    return (build_dataset(cfg, "train"),
-            build_dataset(cfg, "val", augment=False, with_depth=True))
+    train_set = build_dataset(cfg, "train")
+    val_set = build_dataset(cfg, "val", augment=False, with_depth=True)
+    try:
+        val_set[0]
+    except DataError as err:
+        tqdm.write(f"[train {cfg.profile}/{cfg.variant}] validation without depth metrics: {err}")
+        val_set = build_dataset(cfg, "val", augment=False, with_depth=False)
+    return train_set, val_set
 
 
 def _worker_init() -> Any:
