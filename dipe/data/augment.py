@@ -25,7 +25,7 @@ cv2.setNumThreads(0)
 __all__ = ["JitterParams", "sample_jitter", "apply_jitter", "flip_intrinsics", "build_pyramid",
            "resize_sparse_depth", "GRAY_WEIGHTS"]
 
-GRAY_WEIGHTS = np.array([0.2989, 0.587, 0.114], np.float32)  # ITU-R 601, as torchvision
+GRAY_WEIGHTS = np.array([0.299, 0.587, 0.114], np.float32)  # ITU-R 601 luma (OpenCV's RGB2GRAY)
 
 
 @dataclass(frozen=True)
@@ -53,42 +53,42 @@ def sample_jitter(brightness: float = 0.2, contrast: float = 0.2, saturation: fl
     )
 
 
-def _gray(images: np.ndarray) -> np.ndarray:
-    """(..., 3) -> (..., 1) luma."""
-    return (images @ GRAY_WEIGHTS)[..., None]
-
-
 def apply_jitter(images: np.ndarray, params: JitterParams) -> np.ndarray:
     """Jitter (F,H,W,3) float32 RGB in [0,1] with one set of parameters; returns a new array.
 
-    Contrast blends each frame with the mean of its own luma (as torchvision does per image).
+    Each op is clipped to [0,1] as torchvision does; contrast blends each frame with the mean of
+    its own luma (luma = 0.299 R + 0.587 G + 0.114 B).
     """
     if images.ndim != 4 or images.shape[-1] != 3:
         raise ValueError(f"apply_jitter: expected (F,H,W,3), got {images.shape}")
-    out = np.array(images, dtype=np.float32, copy=True)
-    f, h, w, _ = out.shape
+    f, h, w, _ = images.shape
+    out = np.array(images, dtype=np.float32, order="C", copy=True).reshape(f * h, w, 3)  # stacked
+    spare = None
     for op in params.order:
         if op == 0 and params.brightness != 1.0:
             out *= np.float32(params.brightness)
         elif op == 1 and params.contrast != 1.0:
             c = np.float32(params.contrast)
-            mean = _gray(out).reshape(f, -1).mean(axis=1).reshape(f, 1, 1, 1)
-            out *= c
-            out += (1 - c) * mean
+            frames = out.reshape(f, h, w, 3)
+            for i in range(f):  # cv2.mean of an (h,w,3) image: one mean per channel
+                mean = float(np.dot(cv2.mean(frames[i])[:3], GRAY_WEIGHTS))
+                frames[i] *= c
+                frames[i] += np.float32((1 - c) * mean)
         elif op == 2 and params.saturation != 1.0:
-            s = np.float32(params.saturation)
-            gray = _gray(out)
-            out *= s
-            out += (1 - s) * gray
+            sat = np.float32(params.saturation)
+            M = np.eye(3, dtype=np.float32) * sat + (1 - sat) * np.tile(GRAY_WEIGHTS, (3, 1))
+            spare = np.empty_like(out) if spare is None else spare
+            cv2.transform(out, M, dst=spare)
+            out, spare = spare, out
         elif op == 3 and params.hue != 0.0:
-            np.clip(out, 0.0, 1.0, out=out)
-            hsv = cv2.cvtColor(out.reshape(f * h, w, 3), cv2.COLOR_RGB2HSV)  # H in degrees
-            hue = hsv[..., 0]
-            hue += np.float32(params.hue * 360.0)
-            np.mod(hue, 360.0, out=hue)
-            out = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB).reshape(f, h, w, 3)
+            hsv = cv2.cvtColor(out, cv2.COLOR_RGB2HSV)  # float input in [0,1]: H in [0,360)
+            # a shift in [0,360): OpenCV wraps hues >= 360 back (but not negative ones)
+            hsv[..., 0] += np.float32((params.hue % 1.0) * 360.0)
+            cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB, dst=out)
+        else:
+            continue
         np.clip(out, 0.0, 1.0, out=out)
-    return out
+    return out.reshape(f, h, w, 3)
 
 
 def flip_intrinsics(K_normalised: np.ndarray) -> np.ndarray:

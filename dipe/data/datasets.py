@@ -30,7 +30,7 @@ from dipe.data.augment import apply_jitter, build_pyramid, flip_intrinsics, resi
 from dipe.data.calib import Camera, normalised_intrinsics
 from dipe.data.cityscapes import CityscapesSource, crop_bottom
 from dipe.data.errors import DataError, dataset_missing, split_missing
-from dipe.data.images import read_rgb, resize_image
+from dipe.data.images import read_bgr, resize_image
 from dipe.data.kitti import KittiRawSource
 from dipe.data.odometry import OdometrySource
 from dipe.data.source import FrameSource
@@ -91,8 +91,8 @@ class FrameDataset(Dataset):
         return len(self.source)
 
     def _read(self, path: Path, camera: Camera, index: int) -> np.ndarray:
-        """One frame as (H0,W0,3) uint8 after the dataset's crop, its size checked."""
-        image = read_rgb(path)
+        """One frame as (H0,W0,3) uint8 BGR after the dataset's crop, its size checked."""
+        image = read_bgr(path)
         if self.source.crop_bottom_quarter:
             image = crop_bottom(image)
         if camera.check_size and (image.shape[1], image.shape[0]) != tuple(camera.size):
@@ -116,10 +116,11 @@ class FrameDataset(Dataset):
                 raise DataError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the target "
                                 f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
             stack[i] = resize_image(image, opts.height, opts.width)
+        flat = stack.reshape(-1, opts.width, 3)
+        cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
         if flip:
             stack = stack[:, :, ::-1]
-        images = stack.astype(np.float32)
-        images *= np.float32(1.0 / 255.0)
+        images = np.multiply(stack, np.float32(1.0 / 255.0), dtype=np.float32)
         return images, size
 
     def __getitem__(self, index: int) -> dict[str, Any]:
