@@ -209,10 +209,11 @@ class CityscapesSource(FrameSource):
     def line(self, index: int) -> SplitLine:
         return self.lines[index].line
 
-    def frame_path(self, index: int, offset: int = 0, partner: bool = False) -> Path:
+    def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
         s = self.lines[index]
-        return cityscapes_path(self.root, "right" if partner else "left", s.split, s.city, s.seq,
-                               s.frame + offset)
+        folder, suffix = _SUFFIX["right" if partner else "left"]
+        return (f"{self.root}/{folder}/{s.split}/{s.city}",
+                f"{s.city}_{s.seq:06d}_{s.frame + offset:06d}_{suffix}")
 
     def camera(self, index: int, partner: bool = False) -> Camera:
         s = self.lines[index]

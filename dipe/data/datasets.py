@@ -4,7 +4,8 @@ An item (see docs/contracts.md, "Data"):
 
 - ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) float32 in [0,1], frames in
   ``cfg.method.frames`` order, flipped with the sample, not jittered;
-- ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame;
+- ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame
+  (the very tensor ``color[0]`` when the sample is not jittered: do not modify it in place);
 - ``"K"``: (4,4) float32 pixel intrinsics at network resolution;
 - stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4);
 - depth supervision: ``"depth_target"`` (1,H,W) sparse metric depth, 0 = none;
@@ -151,8 +152,8 @@ class FrameDataset(Dataset):
             "index": index,
             "flipped": flip,
         }
-        if item["color_aug"] is None:
-            item["color_aug"] = item["color"][0].clone()
+        if item["color_aug"] is None:  # not jittered: the same tensor (batching copies it anyway)
+            item["color_aug"] = item["color"][0]
 
         if opts.stereo:
             partner_camera = source.camera(index, partner=True)

@@ -15,6 +15,7 @@ one key ``depth_<index:04d>`` per line.
 from __future__ import annotations
 
 import re
+import zipfile
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,14 +82,24 @@ def export_eigen_gt(cfg: Any, path: Path | None = None, progress: bool = True) -
     source = _eigen_source(cfg)
     source.check((0,), depth=True)
     path = Path(path) if path is not None else eigen_gt_path(cfg)
-    arrays: dict[str, np.ndarray] = {"names": np.array([source.line(i).text for i in range(len(source))])}
-    for i in tqdm(range(len(source)), desc="eigen ground truth", disable=not progress):
-        arrays[f"depth_{i:04d}"] = source.depth(i)
+    names = np.array([source.line(i).text for i in range(len(source))])
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    tmp.replace(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:  # an .npz written one array at a time (a full real export would not fit in memory at once)
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            _write_npy(archive, "names", names)
+            for i in tqdm(range(len(source)), desc="eigen ground truth", disable=not progress):
+                _write_npy(archive, f"depth_{i:04d}", source.depth(i))
+        tmp.replace(path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
     return path
+
+
+def _write_npy(archive: zipfile.ZipFile, key: str, array: np.ndarray) -> None:
+    with archive.open(f"{key}.npy", "w", force_zip64=True) as handle:
+        np.lib.format.write_array(handle, np.asarray(array), allow_pickle=False)
 
 
 class _ExportedGT:

@@ -227,12 +227,13 @@ class KittiRawSource(FrameSource):
     def __init__(self, root: Path, lines: list[SplitLine], image_ext: str = ".jpg",
                  kitti_depth: Path | None = None, prefer_annotated: bool = False) -> None:
         self.root = Path(root)
+        self._root = str(self.root)
         self.lines = [parse_kitti_line(line) for line in lines]
         self.image_ext = image_ext
         self.kitti_depth = Path(kitti_depth) if kitti_depth is not None else None
         self.prefer_annotated = prefer_annotated
         self._listing = DirectoryListing()
-        self._ext: dict[Path, str] = {}
+        self._ext: dict[str, str] = {}
 
     def __len__(self) -> int:
         return len(self.lines)
@@ -240,17 +241,18 @@ class KittiRawSource(FrameSource):
     def line(self, index: int) -> SplitLine:
         return self.lines[index].line
 
-    def _ext_for(self, folder: Path) -> str:
-        if folder not in self._ext:
+    def _ext_for(self, folder: str) -> str:
+        ext = self._ext.get(folder)
+        if ext is None:
             other = ".png" if self.image_ext == ".jpg" else ".jpg"
-            self._ext[folder] = self._listing.pick_extension(folder, self.image_ext, (other,))
-        return self._ext[folder]
+            ext = self._ext[folder] = self._listing.pick_extension(folder, self.image_ext, (other,))
+        return ext
 
-    def frame_path(self, index: int, offset: int = 0, partner: bool = False) -> Path:
+    def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
         s = self.lines[index]
         cam = 5 - s.cam if partner else s.cam
-        folder = self.root / s.folder / f"image_0{cam}" / "data"
-        return folder / f"{s.frame + offset:010d}{self._ext_for(folder)}"
+        folder = f"{self._root}/{s.folder}/image_0{cam}/data"
+        return folder, f"{s.frame + offset:010d}{self._ext_for(folder)}"
 
     def calibration(self, index: int, need_velodyne: bool = False) -> KittiCalibration:
         return load_kitti_calibration(self.root / self.lines[index].date, need_velodyne)

@@ -124,7 +124,7 @@ class OdometrySource(FrameSource):
         self.lines = [parse_odometry_line(line) for line in lines]
         self.image_ext = image_ext
         self._listing = DirectoryListing()
-        self._ext: dict[Path, str] = {}
+        self._ext: dict[str, str] = {}
         self._sizes: dict[tuple[int, int], tuple[int, int]] = {}
 
     def __len__(self) -> int:
@@ -133,14 +133,14 @@ class OdometrySource(FrameSource):
     def line(self, index: int) -> SplitLine:
         return self.lines[index].line
 
-    def frame_path(self, index: int, offset: int = 0, partner: bool = False) -> Path:
+    def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
         s = self.lines[index]
         cam = 5 - s.cam if partner else s.cam
-        folder = sequence_dir(self.root, s.sequence) / f"image_{cam}"
+        folder = f"{self.root}/sequences/{s.sequence:02d}/image_{cam}"
         if folder not in self._ext:
             other = ".png" if self.image_ext == ".jpg" else ".jpg"
             self._ext[folder] = self._listing.pick_extension(folder, self.image_ext, (other,))
-        return folder / f"{s.frame + offset:06d}{self._ext[folder]}"
+        return folder, f"{s.frame + offset:06d}{self._ext[folder]}"
 
     def camera(self, index: int, partner: bool = False) -> Camera:
         s = self.lines[index]

@@ -8,6 +8,7 @@ file that is missing.
 
 from __future__ import annotations
 
+import os
 from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Hashable, Sequence
@@ -25,19 +26,22 @@ class DirectoryListing:
     """Cached ``os.listdir`` of folders, so that checking 40k lines costs set lookups."""
 
     def __init__(self) -> None:
-        self._cache: dict[Path, frozenset[str]] = {}
+        self._cache: dict[str, frozenset[str]] = {}
 
-    def names(self, folder: Path) -> frozenset[str]:
-        folder = Path(folder)
-        if folder not in self._cache:
+    def names(self, folder: str | Path) -> frozenset[str]:
+        key = str(folder)
+        names = self._cache.get(key)
+        if names is None:
             try:
-                self._cache[folder] = frozenset(p.name for p in folder.iterdir())
+                names = frozenset(os.listdir(key))
             except (FileNotFoundError, NotADirectoryError):
-                self._cache[folder] = frozenset()
-        return self._cache[folder]
+                names = frozenset()
+            self._cache[key] = names
+        return names
 
-    def exists(self, path: Path) -> bool:
-        return Path(path).name in self.names(Path(path).parent)
+    def exists(self, path: str | Path) -> bool:
+        folder, name = os.path.split(str(path))
+        return name in self.names(folder)
 
     def pick_extension(self, folder: Path, preferred: str, others: Sequence[str]) -> str:
         """``preferred`` if the folder holds such files, else the first of ``others`` it holds."""
@@ -62,9 +66,14 @@ class FrameSource(ABC):
         """The split line of sample ``index`` (for messages)."""
 
     @abstractmethod
+    def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
+        """(folder, file name) of the image of frame ``offset`` (0 = target) of sample
+        ``index``; ``partner``: the stereo partner's camera instead."""
+
     def frame_path(self, index: int, offset: int = 0, partner: bool = False) -> Path:
-        """The image of frame ``offset`` (0 = target) of sample ``index``; ``partner``: the
-        stereo partner's camera instead."""
+        """The image of frame ``offset`` (0 = target) of sample ``index`` (or of its partner)."""
+        folder, name = self.frame_location(index, offset, partner)
+        return Path(folder) / name
 
     @abstractmethod
     def camera(self, index: int, partner: bool = False) -> Camera:
@@ -88,14 +97,14 @@ class FrameSource(ABC):
         listing = DirectoryListing()
         for index in range(len(self)):
             for offset in offsets:
-                path = self.frame_path(index, offset)
-                if not listing.exists(path):
+                folder, name = self.frame_location(index, offset)
+                if name not in listing.names(folder):
                     what = "frame" if offset == 0 else f"neighbour {offset:+d}"
-                    raise self.line(index).error(f"{what} is missing: {path}")
+                    raise self.line(index).error(f"{what} is missing: {Path(folder) / name}")
             if stereo:
-                path = self.frame_path(index, 0, partner=True)
-                if not listing.exists(path):
-                    raise self.line(index).error(f"stereo partner is missing: {path}")
+                folder, name = self.frame_location(index, 0, partner=True)
+                if name not in listing.names(folder):
+                    raise self.line(index).error(f"stereo partner is missing: {Path(folder) / name}")
             if depth:
                 for path in self.depth_files(index):
                     if not listing.exists(path):

@@ -1,0 +1,60 @@
+"""What the data-prep stage reports: which datasets are present, how many samples each split
+has, and the share of test pixels per motion pattern. Uses only the public readers."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from dipe.data.errors import dataset_missing, split_missing
+from dipe.data.eval import eval_samples
+from dipe.data.splits import SPLIT_FILES, read_split_file
+
+MOTION_PATTERNS = ("background", "similar", "dissimilar", "slow", "pedestrian", "cyclist")
+
+
+def check_datasets(cfg: Any) -> dict[str, int]:
+    """Count the lines of every split list of every dataset; raise the one clear error for a
+    dataset folder or split list that is missing.
+
+    Returns ``{"<dataset>/<split>": number of samples}``.
+    """
+    folders = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
+               "kitti_odometry": "kitti_odometry", "cityscapes": "cityscapes"}
+    counts: dict[str, int] = {}
+    for dataset, splits in SPLIT_FILES.items():
+        folder = cfg.data_path(folders[dataset])
+        if not folder.is_dir():
+            raise dataset_missing(folders[dataset], folder, cfg.data.synthetic, cfg.profile)
+        for split, names in splits.items():
+            total = 0
+            for name in names:
+                path = cfg.data_path("splits") / name
+                if not path.is_file():
+                    raise split_missing(path, cfg.data.synthetic, cfg.profile)
+                total += len(read_split_file(path, (1, 2, 3, 4)))
+            counts[f"{dataset}/{split}"] = total
+    return counts
+
+
+def motion_pattern_shares(cfg: Any) -> dict[str, dict[str, float]]:
+    """Pixels with ground truth per motion pattern over the Eigen test set (no crop).
+
+    Returns ``{pattern: {"pixels": n, "percent": p}}`` plus ``"dynamic"`` (patterns 1-5); empty
+    when the test set has no motion labels.
+    """
+    counts = np.zeros(len(MOTION_PATTERNS), dtype=np.int64)
+    for sample in eval_samples(cfg, "eigen"):
+        if sample.motion_labels is None:
+            continue
+        labels = sample.motion_labels[sample.depth_gt > 0]
+        counts += np.bincount(labels.ravel(), minlength=len(MOTION_PATTERNS))[: len(MOTION_PATTERNS)]
+    total = int(counts.sum())
+    if total == 0:
+        return {}
+    shares = {name: {"pixels": int(n), "percent": 100.0 * n / total}
+              for name, n in zip(MOTION_PATTERNS, counts)}
+    dynamic = int(counts[1:].sum())
+    shares["dynamic"] = {"pixels": dynamic, "percent": 100.0 * dynamic / total}
+    return shares
