@@ -34,6 +34,7 @@ setup() {
   echo "$want" > "$stamp"
 }
 
+export PATH="$PWD/$VENV/bin:$PATH"  # dvc stages find papermill, python and dvc of the environment
 cmd=${1:-}
 [ $# -gt 0 ] && shift
 case "$cmd" in
@@ -41,5 +42,5 @@ case "$cmd" in
   repro) setup; exec "$VENV/bin/dvc" repro "$@" ;;
   test)  setup; exec "$VENV/bin/python" -m pytest "$@" ;;
   "")    sed -n '2,8p' "$0"; exit 2 ;;
-  *)     setup; PATH="$PWD/$VENV/bin:$PATH" exec "$cmd" "$@" ;;
+  *)     setup; exec "$cmd" "$@" ;;
 esac
