@@ -53,6 +53,7 @@ __all__ = [
     "parse_override",
     "to_dict",
     "validate_all",
+    "find_repo_root",
 ]
 
 
@@ -111,8 +112,8 @@ class DataConfig:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class KittiWorldConfig:
-    width: int = _f(1242, **_range(32))
-    height: int = _f(375, **_range(32))
+    width: int = _f(1242, **_range(32))  # rectified image size of the first date; later dates
+    height: int = _f(375, **_range(32))  # are a few pixels smaller, as KITTI's days differ
     dates: int = _f(2, **_range(1))  # calibration days; each has its own intrinsics
     train_drives: int = _f(4, **_range(1))
     val_drives: int = _f(1, **_range(1))
@@ -120,6 +121,10 @@ class KittiWorldConfig:
     frames_per_drive: int = _f(60, **_range(5))
     test_frames_per_drive: int = _f(10, **_range(1))  # Eigen-like test frames drawn per test drive
     benchmark_val_frames: int = _f(40, **_range(1))  # "1000" in the real val_selection_cropped
+    frame_rate: float = _f(10.0, **_range(0, lo_open=True))  # Hz
+    ego_speed: float = _f(10.0, **_range(0, lo_open=True))  # mean m/s (KITTI: about 1 m per frame)
+    velodyne_step_deg: float = _f(0.4, **_range(0.05, 5.0))  # horizontal step of the 64-beam scan
+    velodyne_sector_deg: float = _f(110.0, **_range(10.0, 360.0))  # scanned sector around forward
 
 
 @dataclass(frozen=True)
@@ -128,34 +133,45 @@ class OdometryWorldConfig:
     frames_per_sequence: int = _f(60, **_range(5))
     width: int = _f(1241, **_range(32))
     height: int = _f(376, **_range(32))
+    frame_rate: float = _f(10.0, **_range(0, lo_open=True))
+    ego_speed: float = _f(10.0, **_range(0, lo_open=True))
+    sharp_turns: float = _f(0.7, **_range(0, 1))  # probability that a bend is a ~90 degree turn
 
 
 @dataclass(frozen=True)
 class CityscapesWorldConfig:
     width: int = _f(2048, **_range(32))
-    height: int = _f(1024, **_range(32))
+    height: int = _f(1024, **_range(32))  # the bottom quarter shows the ego vehicle's hood
     train_cities: int = _f(2, **_range(1))
     val_cities: int = _f(1, **_range(1))  # the paper's validation = official test set
     test_cities: int = _f(1, **_range(1))  # the paper's test = official validation set
-    snippets_per_city: int = _f(4, **_range(1))  # 30-frame snippets per city
+    snippets_per_city: int = _f(4, **_range(1))  # 30-frame snippets per city (20th annotated)
+    frame_rate: float = _f(17.0, **_range(0, lo_open=True))  # Hz
+    ego_speed: float = _f(8.0, **_range(0, lo_open=True))
 
 
 @dataclass(frozen=True)
 class AgentsConfig:
-    similar: float = _f(0.6, **_range(0))  # vehicles ahead in the ego lane at ego speed, per 100 m
-    oncoming: float = _f(1.0, **_range(0))
-    crossing: float = _f(0.3, **_range(0))
-    slow: float = _f(0.5, **_range(0))
-    pedestrians: float = _f(1.0, **_range(0))
-    cyclists: float = _f(0.4, **_range(0))
-    parked: float = _f(2.0, **_range(0))
+    """Agent densities: expected count per 100 m of the road the ego sees during a drive
+    (similar: per 100 m ahead of the ego; crossing: per side street passed; parked: per 100 m of
+    each parking lane). Test drives always get at least one agent of every motion pattern."""
+
+    similar: float = _f(1.5, **_range(0))  # ahead in the ego lane at about ego speed
+    oncoming: float = _f(2.0, **_range(0))  # in the other lane, towards the ego
+    crossing: float = _f(1.0, **_range(0))  # on side streets, crossing in front of the ego
+    slow: float = _f(1.0, **_range(0))  # crawling along the parking lanes
+    pedestrians: float = _f(4.0, **_range(0))
+    cyclists: float = _f(1.0, **_range(0))
+    parked: float = _f(8.0, **_range(0))  # static, labelled background
+    jam_probability: float = _f(0.2, **_range(0, 1))  # a drive's oncoming lane is a slow queue
 
 
 @dataclass(frozen=True)
 class RealismConfig:
-    exposure_jitter: float = _f(0.03, **_range(0, 1))
-    noise_std: float = _f(0.01, **_range(0, 1))
-    jpeg_quality: int = _f(0, **_range(0, 100))  # 0: PNG frames, no compression
+    exposure_jitter: float = _f(0.03, **_range(0, 1))  # std of the per-image log gain
+    noise_std: float = _f(0.01, **_range(0, 1))  # sensor noise, fraction of full scale
+    blur_sigma: float = _f(0.5, **_range(0, 5))  # optical blur, pixels
+    jpeg_quality: int = _f(0, **_range(0, 100))  # >0: frames carry JPEG artefacts of that quality
 
 
 @dataclass(frozen=True)
@@ -166,6 +182,7 @@ class SyntheticConfig:
     cityscapes: CityscapesWorldConfig = field(default_factory=CityscapesWorldConfig)
     agents: AgentsConfig = field(default_factory=AgentsConfig)
     realism: RealismConfig = field(default_factory=RealismConfig)
+    truth: bool = True  # also write <root>/truth/: dense depth, labels and poses per KITTI drive
 
 
 # --------------------------------------------------------------------------------------------
@@ -551,3 +568,13 @@ def validate_all(params: Mapping[str, Any]) -> list[Config]:
         for profile in (params.get("profiles") or {})
         for variant in list_variants(params)
     ]
+
+
+def find_repo_root(start: str | Path | None = None) -> Path:
+    """The nearest folder at or above ``start`` (default: the working directory) that holds
+    ``params.yaml``; notebooks use it so they run from any working directory."""
+    here = Path(start or Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        if (folder / "params.yaml").is_file():
+            return folder
+    raise ConfigError(f"no params.yaml in {here} or any folder above it")
