@@ -51,7 +51,8 @@ def _progress(items: Iterable[Any], desc: str, enabled: bool) -> Iterable[Any]:
         return items
     from tqdm import tqdm
 
-    return tqdm(items, desc=desc, unit="img", leave=False)
+    total = len(items) if hasattr(items, "__len__") else None
+    return tqdm(items, desc=desc, total=total, leave=False)
 
 
 def _relative(path: Path, base: str | Path) -> str:
