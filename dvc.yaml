@@ -4,6 +4,7 @@
 stages:
   data_prep:
     cmd: >-
+      mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/01_data_prep.ipynb
       results/notebooks/01_data_prep.ipynb -p profile ${profile} -p results_dir ${paths.results}
     deps:
