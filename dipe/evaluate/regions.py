@@ -132,7 +132,8 @@ class RegionProtocol:
             raise ValueError("region protocol: no image with valid ground truth was evaluated")
         n_images = len(self.names)
         total = int(sum(self.pixels))  # every evaluated pixel, whatever its label
-        counts_matrix = resample_counts(n_images, bootstrap_samples, seed) if bootstrap_samples > 0 else None
+        counts_matrix = (resample_counts(n_images, bootstrap_samples, seed)
+                         if bootstrap_samples > 0 else None)
         regions = {}
         for region in self.regions:
             errors, counts = self.errors[region], self.counts[region]
