@@ -11,6 +11,8 @@ core), then through a DataLoader with several workers. Target: >= 40 samples/s p
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import sys
 import tempfile
 import time
@@ -70,37 +72,38 @@ def main() -> int:
         for i in range(5):  # warm up (calibration cache, allocator)
             dataset[i % n]
         torch.manual_seed(0)
-        rates = []
+        rates, cpu_rates = [], []
         per_round = max(10, args.samples // args.rounds)
         for r in range(args.rounds):  # rounds: other processes on the machine make single runs noisy
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             for i in range(per_round):
                 dataset[(r * per_round + i) % n]
             rates.append(per_round / (time.perf_counter() - start))
+            cpu_rates.append(per_round / (time.process_time() - cpu))
         print("KITTI-sized JPEG (1242x375, q92) -> 640x192, frames [0,-1,1], jitter + flip (p=0.5), 4 scales")
-        print(f"one worker (this process, 1 core): median {np.median(rates):.1f} samples/s, "
-              f"best {max(rates):.1f}, worst {min(rates):.1f} over {args.rounds} rounds of {per_round}")
+        print(f"one worker (this process): {np.median(cpu_rates):.1f} samples per CPU-second (median of "
+              f"{args.rounds} rounds of {per_round}; wall clock {np.median(rates):.1f} samples/s, "
+              f"{os.getloadavg()[0]:.1f} load average on {os.cpu_count()} cores)")
 
-        from torch.utils.data import DataLoader
+        from torch.utils.data import DataLoader, RandomSampler
 
-        loader = DataLoader(dataset, batch_size=8, shuffle=True, num_workers=args.workers,
-                            worker_init_fn=worker_init_fn, persistent_workers=True)
-        it = iter(loader)
-        next(it)  # start the workers
-        batches = max(1, args.samples // 8)
-        start = time.perf_counter()
-        seen = 0
-        for _ in range(batches):
-            try:
-                batch = next(it)
-            except StopIteration:
-                it = iter(loader)
-                batch = next(it)
-            seen += batch["color_aug"].shape[0]
+        # one epoch of exactly --samples samples; the workers exit at its end, so their CPU time
+        # (RUSAGE_CHILDREN) covers exactly the samples they made
+        sampler = RandomSampler(dataset, replacement=True, num_samples=args.samples)
+        loader = DataLoader(dataset, batch_size=8, sampler=sampler, num_workers=args.workers,
+                            worker_init_fn=worker_init_fn)
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start, cpu = time.perf_counter(), time.process_time()
+        seen = sum(batch["color_aug"].shape[0] for batch in loader)
         rate = seen / (time.perf_counter() - start)
-        print(f"DataLoader, {args.workers} workers, batch 8: {rate:.1f} samples/s "
-              f"({rate / args.workers:.1f} per worker; the main process collates on the same cores)")
-        del it, loader  # stop the workers before the frames are deleted
+        main_cpu = time.process_time() - cpu
+        del loader
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        worker_cpu = (after.ru_utime + after.ru_stime) - (children.ru_utime + children.ru_stime)
+        print(f"DataLoader, {args.workers} workers, batch 8: wall clock {rate:.1f} samples/s "
+              f"({rate / args.workers:.1f} per worker); {seen / max(worker_cpu, 1e-9):.1f} samples per "
+              f"worker CPU-second (incl. start-up and the shared-memory hand-over); main process "
+              f"{1000 * main_cpu / seen:.1f} ms CPU per sample")
     return 0
 
 

@@ -66,13 +66,14 @@ def test_sampled_parameters_stay_in_their_ranges():
 
 
 def test_pyramid_halves_by_area_average():
-    images = np.random.default_rng(0).random((2, 8, 16, 3), dtype=np.float32)
+    images = np.random.default_rng(0).random((2, 3, 8, 16), dtype=np.float32)  # (F,3,H,W)
     levels = build_pyramid(images, 4)
-    assert [lvl.shape for lvl in levels] == [(2, 8 >> r, 16 >> r, 3) for r in range(4)]
-    expect = images.reshape(2, 4, 2, 8, 2, 3).mean(axis=(2, 4))
+    assert [lvl.shape for lvl in levels] == [(2, 3, 8 >> r, 16 >> r) for r in range(4)]
+    expect = images.reshape(2, 3, 4, 2, 8, 2).mean(axis=(3, 5))
     np.testing.assert_allclose(levels[1], expect, rtol=1e-5)
+    np.testing.assert_allclose(levels[3], images.reshape(2, 3, 1, 8, 2, 8).mean(axis=(3, 5)), rtol=1e-5)
     with pytest.raises(ValueError, match="not divisible"):
-        build_pyramid(np.zeros((1, 12, 16, 3), np.float32), 4)
+        build_pyramid(np.zeros((1, 3, 12, 16), np.float32), 4)
 
 
 def test_flip_intrinsics():

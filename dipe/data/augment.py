@@ -7,7 +7,7 @@
 - Horizontal flip with probability 0.5: the images are mirrored and the normalised principal
   point moves c_x -> 1 - c_x; the stereo direction flips with it.
 - The pyramid: scale r is the image at 1/2^r of the network size, each scale the 2x2 area
-  average of the one above.
+  average of the one above (channels-first, as the items hold it).
 
 Random draws use torch's generator, which DataLoader seeds per worker.
 """
@@ -99,15 +99,17 @@ def flip_intrinsics(K_normalised: np.ndarray) -> np.ndarray:
 
 
 def build_pyramid(images: np.ndarray, num_scales: int) -> list[np.ndarray]:
-    """(F,H,W,3) float32 -> list over scales r of (F,H/2^r,W/2^r,3), by 2x2 area averaging."""
-    f, h, w, c = images.shape
+    """(..., H, W) float32 (e.g. (F,3,H,W)) -> list over scales r of (..., H/2^r, W/2^r), each the
+    2x2 area average of the one above (the planes are halved as one tall single-channel image)."""
+    *lead, h, w = images.shape
     if h % (1 << (num_scales - 1)) or w % (1 << (num_scales - 1)):
         raise ValueError(f"build_pyramid: {h}x{w} is not divisible by 2^{num_scales - 1}")
+    planes = int(np.prod(lead)) if lead else 1
     levels = [images]
-    stacked = images.reshape(f * h, w, c)  # halving a stack of even-height frames keeps them apart
+    stacked = np.ascontiguousarray(images).reshape(planes * h, w)
     for r in range(1, num_scales):
-        stacked = cv2.resize(stacked, (w >> r, (f * h) >> r), interpolation=cv2.INTER_AREA)
-        levels.append(stacked.reshape(f, h >> r, w >> r, c))
+        stacked = cv2.resize(stacked, (w >> r, (planes * h) >> r), interpolation=cv2.INTER_AREA)
+        levels.append(stacked.reshape(*lead, h >> r, w >> r))
     return levels
 
 

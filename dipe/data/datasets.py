@@ -74,8 +74,8 @@ class DatasetOptions:
 
 
 def _to_tensor(images: np.ndarray) -> torch.Tensor:
-    """(F,H,W,3) float32 -> (F,3,H,W) tensor."""
-    return torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))
+    """(F,3,H,W) float32 array (any strides) -> contiguous tensor."""
+    return torch.from_numpy(np.ascontiguousarray(images))
 
 
 class FrameDataset(Dataset):
@@ -105,7 +105,7 @@ class FrameDataset(Dataset):
 
     def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
                 ) -> tuple[np.ndarray, tuple[int, int]]:
-        """(F,H,W,3) float32 in [0,1] at network size, and the on-disk size (W0,H0)."""
+        """(F,3,H,W) float32 in [0,1] at network size, and the on-disk size (W0,H0)."""
         opts = self.options
         stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
         size = None
@@ -121,8 +121,8 @@ class FrameDataset(Dataset):
         cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
         if flip:
             stack = stack[:, :, ::-1]
-        images = np.multiply(stack, np.float32(1.0 / 255.0), dtype=np.float32)
-        return images, size
+        chw = np.ascontiguousarray(stack.transpose(0, 3, 1, 2))  # uint8: the cheap transpose
+        return np.multiply(chw, np.float32(1.0 / 255.0), dtype=np.float32), size
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         opts, source = self.options, self.source
@@ -133,7 +133,9 @@ class FrameDataset(Dataset):
         paths = [source.frame_path(index, offset) for offset in opts.offsets]
         images, size = self._frames(paths, camera, index, flip)
         pyramid = build_pyramid(images, opts.num_scales)
-        color_aug = apply_jitter(pyramid[0], jitter) if jitter is not None else pyramid[0]
+        color_aug = None
+        if jitter is not None:  # OpenCV's colour ops want channels last
+            color_aug = apply_jitter(images.transpose(0, 2, 3, 1), jitter).transpose(0, 3, 1, 2)
 
         if opts.K_normalised is not None:
             K_norm = np.array(opts.K_normalised, np.float64)
@@ -146,8 +148,8 @@ class FrameDataset(Dataset):
         K[1, :3] = K_norm[1] * opts.height
 
         item: dict[str, Any] = {
-            "color": [_to_tensor(level) for level in pyramid],
-            "color_aug": _to_tensor(color_aug) if jitter is not None else None,
+            "color": [torch.from_numpy(level) for level in pyramid],
+            "color_aug": _to_tensor(color_aug) if color_aug is not None else None,
             "K": torch.from_numpy(K),
             "index": index,
             "flipped": flip,
@@ -158,7 +160,7 @@ class FrameDataset(Dataset):
         if opts.stereo:
             partner_camera = source.camera(index, partner=True)
             partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
-            item["stereo_color"] = [_to_tensor(level)[0] for level in build_pyramid(partner, opts.num_scales)]
+            item["stereo_color"] = [torch.from_numpy(level[0]) for level in build_pyramid(partner, opts.num_scales)]
             T = np.eye(4, dtype=np.float32)
             T[0, 3] = -camera.baseline * (-1.0 if flip else 1.0)
             item["stereo_T"] = torch.from_numpy(T)
