@@ -123,7 +123,7 @@ class KittiWorldConfig:
     benchmark_val_frames: int = _f(40, **_range(1))  # "1000" in the real val_selection_cropped
     frame_rate: float = _f(10.0, **_range(0, lo_open=True))  # Hz
     ego_speed: float = _f(10.0, **_range(0, lo_open=True))  # mean m/s (KITTI: about 1 m per frame)
-    velodyne_step_deg: float = _f(0.4, **_range(0.05, 5.0))  # horizontal step of the 64-beam scan
+    velodyne_step_deg: float = _f(0.5, **_range(0.05, 5.0))  # horizontal step of the 64-beam scan
     velodyne_sector_deg: float = _f(110.0, **_range(10.0, 360.0))  # scanned sector around forward
 
 
@@ -168,8 +168,8 @@ class AgentsConfig:
 
 @dataclass(frozen=True)
 class RealismConfig:
-    exposure_jitter: float = _f(0.03, **_range(0, 1))  # std of the per-image log gain
-    noise_std: float = _f(0.01, **_range(0, 1))  # sensor noise, fraction of full scale
+    exposure_jitter: float = _f(0.05, **_range(0, 1))  # std of the log gain; drifts from frame to frame
+    noise_std: float = _f(0.006, **_range(0, 1))  # sensor noise, fraction of full scale
     blur_sigma: float = _f(0.5, **_range(0, 5))  # optical blur, pixels
     jpeg_quality: int = _f(0, **_range(0, 100))  # >0: frames carry JPEG artefacts of that quality
 
@@ -182,7 +182,7 @@ class SyntheticConfig:
     cityscapes: CityscapesWorldConfig = field(default_factory=CityscapesWorldConfig)
     agents: AgentsConfig = field(default_factory=AgentsConfig)
     realism: RealismConfig = field(default_factory=RealismConfig)
-    truth: bool = True  # also write <root>/truth/: dense depth, labels and poses per KITTI drive
+    truth: bool = True  # also write <root>/truth/: dense depth (float16), labels, poses per KITTI drive
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,341 @@
+"""The synthetic world end to end: a tiny world is generated (twice) and read back through its
+files: same seed gives the same bytes; the layouts, calibrations, splits and label encodings are
+the real datasets'; warping with the exact depth and pose reproduces the static background and
+not the moving objects; velodyne points land on the rendered depth; Cityscapes disparities decode
+to the rendered depth."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from dipe.config import (AgentsConfig, CityscapesWorldConfig, DataConfig, KittiWorldConfig,
+                         OdometryWorldConfig, SyntheticConfig)
+from dipe.synthetic import MOTION, generate, settings_hash
+from dipe.synthetic.checks import photometric_consistency
+from dipe.synthetic.plan import make_plan
+
+CITYSCAPES_IDS = set(range(0, 34))  # official labelIds 0..33 (-1, the licence plate, is never written)
+
+TINY = SyntheticConfig(
+    seed=7,
+    kitti=KittiWorldConfig(width=192, height=60, dates=2, train_drives=1, val_drives=1, test_drives=1,
+                           frames_per_drive=8, test_frames_per_drive=3, benchmark_val_frames=2),
+    odometry=OdometryWorldConfig(sequences=11, frames_per_sequence=5, width=96, height=32),
+    cityscapes=CityscapesWorldConfig(width=96, height=48, train_cities=1, val_cities=1, test_cities=1,
+                                     snippets_per_city=1),
+    agents=AgentsConfig(),
+)
+DATA = DataConfig(root="unused")
+
+
+def _digest(root: Path) -> dict[str, str]:
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("synth") / "world"
+    result = generate(TINY, DATA, root, workers=2, progress=False)
+    assert not result.skipped
+    return root
+
+
+def _truth(world: Path, drive: str):
+    return np.load(world / "truth" / "kitti_raw" / f"{drive}.npz")
+
+
+def _test_lines(world: Path) -> list[list[str]]:
+    return [ln.split() for ln in (world / "splits/eigen/test_files.txt").read_text().splitlines()]
+
+
+# ----------------------------------------------------------------------------------- determinism
+def test_same_seed_same_bytes_and_skip(world, tmp_path):
+    again = tmp_path / "again"
+    generate(TINY, DATA, again, workers=1, progress=False)  # another order of the jobs
+    a, b = _digest(world), _digest(again)
+    assert len(a) > 300
+    assert a == b
+    # complete for the same settings: nothing is redone
+    before = (again / "synthetic_manifest.json").stat().st_mtime_ns
+    assert generate(TINY, DATA, again, progress=False).skipped
+    assert (again / "synthetic_manifest.json").stat().st_mtime_ns == before
+    # a different seed is a different world
+    other = SyntheticConfig(**{**TINY.__dict__, "seed": 8})
+    assert settings_hash(other, DATA) != settings_hash(TINY, DATA)
+
+
+def test_refuses_to_overwrite_a_folder_it_did_not_write(tmp_path):
+    (tmp_path / "kitti_raw").mkdir()
+    (tmp_path / "kitti_raw" / "precious.txt").write_text("real data")
+    with pytest.raises(FileExistsError, match="refusing to overwrite"):
+        generate(TINY, DATA, tmp_path, progress=False)
+    assert (tmp_path / "kitti_raw" / "precious.txt").read_text() == "real data"
+
+
+# ---------------------------------------------------------------------------------- KITTI layout
+def _calib(path: Path) -> dict[str, np.ndarray]:
+    out = {}
+    for line in path.read_text().splitlines():
+        key, value = line.split(":", 1)
+        try:
+            out[key] = np.array([float(v) for v in value.split()])
+        except ValueError:
+            out[key] = value.strip()
+    return out
+
+
+def test_kitti_raw_layout_and_calibration_keys(world):
+    plan = make_plan(TINY)
+    for date, w, h in plan.dates:
+        cam = _calib(world / "kitti_raw" / date / "calib_cam_to_cam.txt")
+        expected = {"calib_time", "corner_dist"} | {f"{k}_0{c}" for c in range(4)
+                                                    for k in ("S", "K", "D", "R", "T", "S_rect", "R_rect", "P_rect")}
+        assert set(cam) == expected
+        assert list(cam["S_rect_02"]) == [w, h] and cam["P_rect_02"].size == 12 and cam["R_rect_00"].size == 9
+        # baseline from the rectified projections, as readers compute it
+        baseline = cam["P_rect_02"][3] / cam["P_rect_02"][0] - cam["P_rect_03"][3] / cam["P_rect_03"][0]
+        assert baseline == pytest.approx(0.54, abs=1e-4)
+        velo = _calib(world / "kitti_raw" / date / "calib_velo_to_cam.txt")
+        assert set(velo) == {"calib_time", "R", "T", "delta_f", "delta_c"}
+        assert set(_calib(world / "kitti_raw" / date / "calib_imu_to_velo.txt")) == {"calib_time", "R", "T"}
+    for d in plan.drives:
+        base = world / "kitti_raw" / d.date / d.folder
+        for sub in ("image_02", "image_03"):
+            files = sorted((base / sub / "data").iterdir())
+            assert [f.name for f in files] == [f"{i:010d}.png" for i in range(d.frames)]
+            img = cv2.imread(str(files[0]))
+            assert img.shape == (d.height, d.width, 3)
+            assert len((base / sub / "timestamps.txt").read_text().splitlines()) == d.frames
+        scans = sorted((base / "velodyne_points" / "data").glob("*.bin"))
+        assert len(scans) == d.frames
+        pts = np.fromfile(scans[0], dtype=np.float32).reshape(-1, 4)
+        assert len(pts) > 1000 and np.all(np.linalg.norm(pts[:, :3], axis=1) <= 120.0 + 1e-3)
+        assert np.all((pts[:, 3] >= 0) & (pts[:, 3] <= 1))
+        # x forward, z up: the road is about 1.73 m below the scanner
+        ground = pts[np.abs(pts[:, 1]) < 1.0]
+        assert np.median(ground[ground[:, 0] < 15, 2]) == pytest.approx(-1.73, abs=0.1)
+
+
+def test_split_files_have_the_real_line_formats(world):
+    splits = world / "splits"
+    kitti = re.compile(r"^\d{4}_\d\d_\d\d/\d{4}_\d\d_\d\d_drive_\d{4}_sync \d+ [lr]$")
+    for name in ("eigen_zhou/train_files.txt", "eigen_zhou/val_files.txt", "benchmark/train_files.txt",
+                 "benchmark/val_files.txt"):
+        lines = (splits / name).read_text().splitlines()
+        assert lines and all(kitti.match(ln) for ln in lines), name
+    test = (splits / "eigen/test_files.txt").read_text().splitlines()
+    assert len(test) == 3 and all(re.match(r"^\S+ \d{10} l$", ln) for ln in test)
+    train_drives = {ln.split()[0] for ln in (splits / "eigen_zhou/train_files.txt").read_text().splitlines()}
+    assert not train_drives & {ln.split()[0] for ln in test}  # test drives are not trained on
+    odom = (splits / "odom/train_files.txt").read_text().splitlines()
+    assert odom and all(re.match(r"^[0-8] \d+ l$", ln) for ln in odom)
+    assert (splits / "odom/test_files_09.txt").read_text().splitlines()[0] == "9 0 l"
+    assert (splits / "odom/test_files_10.txt").exists()
+    cs = re.compile(r"^(train|val|test) [a-z]+ \d{6} \d{6}$")
+    val = (splits / "cityscapes/val_files.txt").read_text().splitlines()
+    test_cs = (splits / "cityscapes/test_files.txt").read_text().splitlines()
+    assert val[0].startswith("test ") and test_cs[0].startswith("val ")  # as the paper uses them
+    for name in ("train", "val", "test"):
+        assert all(cs.match(ln) for ln in (splits / f"cityscapes/{name}_files.txt").read_text().splitlines())
+    # the frames of every KITTI train line have both neighbours
+    for ln in (splits / "eigen_zhou/train_files.txt").read_text().splitlines():
+        folder, frame, _ = ln.split()
+        for f in (int(frame) - 1, int(frame) + 1):
+            assert (world / "kitti_raw" / folder / "image_02" / "data" / f"{f:010d}.png").is_file()
+
+
+def test_motion_labels_of_the_eigen_test_frames(world):
+    lines = _test_lines(world)
+    labels = sorted((world / "motion_labels" / "eigen").iterdir())
+    assert [p.name for p in labels] == [f"{i:03d}.png" for i in range(len(lines))]
+    seen = set()
+    for i, (folder, frame, _) in enumerate(lines):
+        lab = cv2.imread(str(labels[i]), cv2.IMREAD_UNCHANGED)
+        img = cv2.imread(str(world / "kitti_raw" / folder / "image_02" / "data" / f"{frame}.png"))
+        assert lab.dtype == np.uint8 and lab.shape == img.shape[:2]
+        assert set(np.unique(lab)) <= set(range(6))
+        truth = _truth(world, folder.split("/")[1])
+        assert np.array_equal(lab, truth["motion"][int(frame)])
+        seen |= set(np.unique(lab).tolist())
+    assert len(seen) >= 3  # several motion patterns even in three tiny frames
+
+
+def test_labels_mark_exactly_the_agents_that_move(world):
+    from dipe.synthetic.jobs import drive_world
+
+    plan = make_plan(TINY)
+    drive = next(d for d in plan.drives if d.role == "test")
+    w = drive_world(TINY, drive)
+    truth = _truth(world, drive.folder)
+    moved = np.abs(np.diff(w.agents.poses, axis=0)).max(axis=(0, 2)) > 1e-9  # (A,)
+    patterns = np.array([a.pattern for a in w.agents.agents])
+    assert np.array_equal(moved, patterns > 0)  # parked cars stand still, every moving agent is labelled
+    inst, motion = truth["instance"], truth["motion"]
+    moving_ids = 1 + np.flatnonzero(moved)
+    on_moving = np.isin(inst, moving_ids)
+    assert on_moving.any()
+    assert np.array_equal(motion > 0, on_moving)
+
+
+def test_warping_reproduces_the_static_background_not_the_moving_objects(world):
+    stats = photometric_consistency(world)
+    assert stats["static_pixels"] > 10000 and stats["moving_pixels"] > 500
+    print(f"median photometric error: static {stats['static_median']:.4f}, "
+          f"moving {stats['moving_median']:.4f}")
+    assert stats["static_median"] < 0.015  # sensor noise, exposure drift and blur only
+    assert stats["static_median"] < 0.5 * stats["moving_median"]
+
+
+# -------------------------------------------------------------------------------- velodyne / GT
+def _project_own(date_dir: Path, scan: Path, shape) -> np.ndarray:
+    """A minimal, independent KITTI projection: P_rect_02 R_rect_00 [R|T], 0-based rounded pixel,
+    camera z, nearest point per pixel."""
+    cam = _calib(date_dir / "calib_cam_to_cam.txt")
+    velo = _calib(date_dir / "calib_velo_to_cam.txt")
+    T = np.eye(4)
+    T[:3, :3] = velo["R"].reshape(3, 3)
+    T[:3, 3] = velo["T"]
+    R = np.eye(4)
+    R[:3, :3] = cam["R_rect_00"].reshape(3, 3)
+    P = cam["P_rect_02"].reshape(3, 4) @ R @ T
+    pts = np.fromfile(scan, dtype=np.float32).reshape(-1, 4)[:, :3].astype(np.float64)
+    pts = pts[pts[:, 0] >= 0]
+    uvw = pts @ P[:, :3].T + P[:, 3]
+    z = uvw[:, 2]
+    u, v = np.round(uvw[:, 0] / z).astype(int), np.round(uvw[:, 1] / z).astype(int)
+    ok = (z > 0) & (u >= 0) & (v >= 0) & (u < shape[1]) & (v < shape[0])
+    depth = np.full(shape, np.inf)
+    np.minimum.at(depth, (v[ok], u[ok]), z[ok])
+    depth[np.isinf(depth)] = 0
+    return depth
+
+
+def test_velodyne_points_land_on_the_rendered_depth(world):
+    try:
+        from dipe.data.kitti import depth_from_velodyne
+    except ImportError:  # the project's reader is not there: an independent minimal projection
+        depth_from_velodyne = None
+    plan = make_plan(TINY)
+    for drive in plan.drives:
+        truth = _truth(world, drive.folder)
+        date_dir = world / "kitti_raw" / drive.date
+        for frame in (0, drive.frames - 1):
+            scan = date_dir / drive.folder / "velodyne_points" / "data" / f"{frame:010d}.bin"
+            dense = truth["depth"][frame]
+            if depth_from_velodyne is not None:
+                sparse = depth_from_velodyne(date_dir, scan, cam=2, velodyne_depth=False, devkit_offset=False)
+                assert np.array_equal(sparse > 0, _project_own(date_dir, scan, dense.shape) > 0)
+            else:
+                sparse = _project_own(date_dir, scan, dense.shape)
+            assert sparse.shape == dense.shape
+            hit = (sparse > 0) & (dense > 0)
+            assert hit.sum() > 0.15 * (sparse > 0).size * 0.3
+            rel = np.abs(sparse[hit] - dense[hit]) / dense[hit]
+            # the point and the pixel centre are at most half a pixel apart: on a surface the
+            # depths agree to that rounding, only occlusion edges (seen differently from the
+            # scanner 0.27 m behind the camera) differ more
+            assert np.median(rel) < 0.01
+            assert np.mean(rel < 0.05) > 0.9
+
+
+def test_benchmark_ground_truth_and_selection(world):
+    plan = make_plan(TINY)
+    for drive in plan.drives:
+        truth = _truth(world, drive.folder)
+        gt_dir = (world / "kitti_depth" / "data_depth_annotated" / drive.benchmark / drive.folder /
+                  "proj_depth" / "groundtruth" / "image_02")
+        files = sorted(gt_dir.iterdir())
+        assert [f.name for f in files] == [f"{i:010d}.png" for i in drive.gt_frames]
+        png = cv2.imread(str(files[0]), cv2.IMREAD_UNCHANGED)
+        assert png.dtype == np.uint16
+        depth = png / 256.0
+        dense = truth["depth"][drive.gt_frames[0]]
+        valid = png > 0
+        assert valid.mean() > 0.3 and not valid[0].any()  # no lidar returns above +2 degrees
+        # the PNG rounds to 1/256 m, the float16 truth to 1/2048 relative
+        assert np.all(np.abs(depth[valid] - dense[valid]) <= 0.5 / 256 + dense[valid] / 2048 + 1e-6)
+    sel = world / "kitti_depth" / "depth_selection" / "val_selection_cropped"
+    images = sorted((sel / "image").iterdir())
+    assert len(images) == TINY.kitti.benchmark_val_frames
+    cw, ch = plan.crop
+    for img_path in images:
+        stem = img_path.name.replace("_image_", "_groundtruth_depth_", 1)
+        gt = cv2.imread(str(sel / "groundtruth_depth" / stem), cv2.IMREAD_UNCHANGED)
+        raw = cv2.imread(str(sel / "velodyne_raw" / img_path.name.replace("_image_", "_velodyne_raw_", 1)),
+                         cv2.IMREAD_UNCHANGED)
+        img = cv2.imread(str(img_path))
+        assert img.shape[:2] == gt.shape == raw.shape == (ch, cw)
+        K = np.loadtxt(sel / "intrinsics" / img_path.name.replace(".png", ".txt")).reshape(3, 3)
+        m = re.match(r"(.+_sync)_image_(\d{10})_image_02\.png", img_path.name)
+        drive = next(d for d in plan.drives if d.folder == m.group(1))
+        full_K = _truth(world, drive.folder)["K"]
+        assert K[0, 2] == pytest.approx(full_K[0, 2] - (drive.width - cw) // 2, abs=1e-4)
+        assert K[1, 2] == pytest.approx(full_K[1, 2] - (drive.height - ch), abs=1e-4)
+
+
+# -------------------------------------------------------------------------------- odometry
+def test_odometry_sequences_and_poses(world):
+    odo = world / "kitti_odometry"
+    for seq in range(11):
+        base = odo / "sequences" / f"{seq:02d}"
+        assert len(list((base / "image_2").glob("*.png"))) == 5 and len(list((base / "image_3").glob("*.png"))) == 5
+        calib = _calib(base / "calib.txt")
+        assert set(calib) == {"P0", "P1", "P2", "P3", "Tr"} and all(v.size == 12 for v in calib.values())
+        poses = np.loadtxt(odo / "poses" / f"{seq:02d}.txt").reshape(-1, 3, 4)
+        assert len(poses) == 5 and np.allclose(poses[0], np.eye(4)[:3], atol=1e-6)
+        for T in poses:
+            assert np.allclose(T[:, :3] @ T[:, :3].T, np.eye(3), atol=1e-5)
+        step = np.linalg.norm(np.diff(poses[:, :, 3], axis=0), axis=1)
+        assert np.all((step > 0.4) & (step < 2.0))  # KITTI-like: about a metre per frame
+        assert np.all(poses[1:, 2, 3] > 0)  # forward is camera +z
+
+
+# ------------------------------------------------------------------------------- Cityscapes
+def test_cityscapes_layout_disparity_and_label_ids(world):
+    cs = world / "cityscapes"
+    disparities = sorted((cs / "disparity").rglob("*_disparity.png"))
+    assert len(disparities) == 3
+    for path in disparities:
+        split, city = path.parent.parent.name, path.parent.name
+        stem = path.name.replace("_disparity.png", "")
+        assert re.match(rf"{city}_\d{{6}}_000019$", stem)
+        seq = sorted((cs / "leftImg8bit_sequence" / split / city).glob(f"{stem[:-7]}_*_leftImg8bit.png"))
+        assert len(seq) == 30 and seq[19].name == f"{stem}_leftImg8bit.png"
+        assert len(list((cs / "rightImg8bit_sequence" / split / city).glob("*_rightImg8bit.png"))) == 30
+        cam = json.loads((cs / "camera" / split / city / f"{stem}_camera.json").read_text())
+        assert set(cam["intrinsic"]) == {"fx", "fy", "u0", "v0"} and 0.2 < cam["extrinsic"]["baseline"] < 0.22
+        p = cv2.imread(str(path), cv2.IMREAD_UNCHANGED).astype(np.float64)
+        assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).dtype == np.uint16
+        d = np.where(p > 0, (p - 1.0) / 256.0, 0.0)  # Cityscapes' definition
+        depth = np.where(d > 0, cam["extrinsic"]["baseline"] * cam["intrinsic"]["fx"] / np.maximum(d, 1e-12), 0.0)
+        truth = np.load(world / "truth" / "cityscapes" / split / f"{stem}.npz")["depth"]
+        valid = truth > 0
+        assert np.array_equal(depth > 0, valid)
+        bound = (0.5 / 256) / d[valid] + 1e-6  # half a quantisation step of disparity, relative
+        assert np.all(np.abs(depth[valid] - truth[valid]) / truth[valid] <= bound * 1.01)
+        labels = cv2.imread(str(cs / "gtFine" / split / city / f"{stem}_gtFine_labelIds.png"), cv2.IMREAD_UNCHANGED)
+        assert labels.dtype == np.uint8 and labels.shape == p.shape
+        ids = set(np.unique(labels).tolist())
+        assert ids <= CITYSCAPES_IDS and {1, 7, 11, 23} <= ids  # ego vehicle, road, building, sky
+        h = labels.shape[0]
+        assert np.all(labels[: int(0.75 * h)] != 1)  # the hood stays inside the bottom quarter
+        assert np.all(labels[-1] == 1) and not valid[-1].any()
+
+
+def test_the_test_set_has_every_motion_pattern_somewhere():
+    # Every test drive gets at least one agent of every pattern (checked on the world itself:
+    # the tiny world above is too short to show all of them in three frames).
+    from dipe.synthetic.jobs import drive_world
+
+    plan = make_plan(TINY)
+    drive = next(d for d in plan.drives if d.role == "test")
+    patterns = {a.pattern for a in drive_world(TINY, drive).agents.agents}
+    assert {MOTION.SIMILAR, MOTION.DISSIMILAR, MOTION.SLOW, MOTION.PEDESTRIAN, MOTION.CYCLIST} <= patterns
