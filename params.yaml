@@ -71,6 +71,8 @@ profiles:
       epochs: 20
       batch_size: 16
       batch_size_full_resolution: 12
+      cityscapes_height: 192
+      cityscapes_width: 512
       learning_rate: 1.0e-4
       lr_milestones: [15, 18]
       lr_gamma: 0.2

@@ -2,7 +2,7 @@
 
 Import rule (who may import whom; keep to it):
 
-- ``dipe.config``, ``dipe.io``: depend on nothing of the project.
+- ``dipe.errors``, ``dipe.io``: depend on nothing of the project; ``dipe.config`` only on ``errors``.
 - ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
   project but each other (``masks`` may use ``photometric``).
 - ``dipe.objective``: the above. ``dipe.nets``: nothing of the project but ``dipe.io``.

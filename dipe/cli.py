@@ -12,7 +12,7 @@ import importlib
 import sys
 from typing import Sequence
 
-from dipe.config import ConfigError
+from dipe.errors import DipeInputError
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "config": ("dipe.config_cli", "print the resolved configuration of a variant"),
@@ -53,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser(command if command in COMMANDS else None).parse_args(argv)
     try:
         return int(args._module.main(args) or 0)
-    except (ConfigError, FileNotFoundError) as err:
+    except (DipeInputError, FileNotFoundError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
 

@@ -19,7 +19,7 @@ Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← c
 itself, where it sits, and the closest valid key; a wrong type or an out-of-range value names key
 and value.
 
-This module depends on nothing else in ``dipe``.
+This module depends on nothing else in ``dipe`` but ``dipe.errors``.
 """
 
 from __future__ import annotations
@@ -34,6 +34,8 @@ from pathlib import Path
 from typing import Any, Literal, Mapping, Optional, Union
 
 import yaml
+
+from dipe.errors import DipeInputError
 
 __all__ = [
     "ConfigError",
@@ -57,7 +59,7 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
+class ConfigError(DipeInputError):
     """A problem in ``params.yaml`` or in an override; the message names the key and the value."""
 
 
@@ -196,6 +198,9 @@ class TrainConfig:
     steps_per_epoch: Optional[int] = _f(None, **_range(1))  # None: one pass over the split
     batch_size: int = _f(16, **_range(1))
     batch_size_full_resolution: int = _f(12, **_range(1))  # the paper's batch for that scheme
+    # Cityscapes variants train at their own size (paper: 512x192); None: height/width above
+    cityscapes_height: Optional[int] = _f(None, **_range(32, doc="a multiple of 32"))
+    cityscapes_width: Optional[int] = _f(None, **_range(32, doc="a multiple of 32"))
     learning_rate: float = _f(1e-4, **_range(0, lo_open=True))
     lr_milestones: list[int] = _f([15, 18])  # epochs after which lr is multiplied by lr_gamma
     lr_gamma: float = _f(0.2, **_range(0, 1, lo_open=True))
@@ -215,9 +220,9 @@ class TrainConfig:
     snapshot_index: int = _f(0, **_range(0))  # index of that sample in the validation split
 
     def _validate(self, where: str) -> None:
-        for key in ("height", "width"):
+        for key in ("height", "width", "cityscapes_height", "cityscapes_width"):
             value = getattr(self, key)
-            if value % 32:
+            if value is not None and value % 32:
                 raise ConfigError(
                     f"{where}.{key} = {value}: the image size must be a multiple of 32 "
                     f"(the encoder downsamples five times); try {max(32, round(value / 32) * 32)}"
@@ -546,6 +551,10 @@ def resolve(
     classes = {"data": DataConfig, "synthetic": SyntheticConfig, "train": TrainConfig,
                "evaluate": EvaluateConfig, "method": MethodConfig, "paths": PathsConfig}
     built = {name: _build(cls, sections[name], wheres[name]) for name, cls in classes.items()}
+    if built["method"].dataset == "cityscapes":  # one place decides the Cityscapes input size
+        t = built["train"]
+        built["train"] = dataclasses.replace(
+            t, height=t.cityscapes_height or t.height, width=t.cityscapes_width or t.width)
     return Config(profile=profile, variant=variant, base_dir=str(base_dir), **built)
 
 

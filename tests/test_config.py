@@ -45,6 +45,15 @@ def test_paper_profile_training_settings(params):
     assert resolve(params, "baseline2_fullres", "paper").batch_size == 12
 
 
+def test_cityscapes_variants_train_at_their_own_size(params):
+    assert (resolve(params, "cs_dipe", "paper").train.width, resolve(params, "cs_dipe", "paper").train.height) == (512, 192)
+    assert resolve(params, "dipe", "paper").train.width == 640
+    # without a Cityscapes size the profile's size applies
+    assert resolve(params, "cs_dipe", "mini").train.width == resolve(params, "dipe", "mini").train.width
+    with pytest.raises(ConfigError, match="cityscapes_width = 500: the image size must be a multiple of 32"):
+        resolve(params, "cs_dipe", "paper", overrides=["train.cityscapes_width=500"])
+
+
 def test_variant_overrides_only_what_it_names(params):
     base = resolve(params, "dipe", "mini").method
     ablation = resolve(params, "baseline2_weighted", "mini").method

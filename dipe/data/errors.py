@@ -10,10 +10,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dipe.errors import DipeInputError
+
 __all__ = ["DataError", "DatasetNotFoundError", "dataset_missing", "split_missing"]
 
 
-class DataError(ValueError):
+class DataError(DipeInputError):
     """Bad input in a dataset file; the message names the file and the key, line or value."""
 
 
