@@ -18,25 +18,26 @@ import torch
 
 import dipe.objective as objective
 from dipe.cli import main as cli_main
+from dipe.config import load_config
 from dipe.io import load_checkpoint
 from dipe.train.snapshots import load_snapshot
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS = REPO / "params.yaml"
-TINY = ["train.steps_per_epoch=2", "train.batch_size=2", "train.batch_size_full_resolution=2",
+TINY = ["train.epochs=2", "train.steps_per_epoch=2", "train.batch_size=2", "train.batch_size_full_resolution=2",
         "train.val_max_samples=2", "train.log_every=1"]
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="session")
-def smoke_world(tmp_path_factory) -> Path:
-    """The synthetic smoke world, generated once per session into a temporary folder."""
-    root = tmp_path_factory.mktemp("smoke_world")
+def smoke_world() -> Path:
+    """The synthetic smoke world in the profile's data.root (generated once; `dipe synth` skips a
+    complete world)."""
     subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile",
-                    "smoke", "--set", f"data.root={root}"], cwd=REPO, check=True,
-                   stdout=subprocess.DEVNULL)
-    return root
+                    "smoke", "--quiet"], cwd=REPO, check=True, stdout=subprocess.DEVNULL)
+    cfg = load_config("dipe", "smoke", params_path=PARAMS)
+    return Path(cfg.base_dir) / cfg.data.root
 
 
 def _args(variant: str, world: Path, runs: Path, *extra: str) -> list[str]:
@@ -69,29 +70,29 @@ KINDS = {
 @pytest.mark.parametrize("variant", list(KINDS))
 def test_smoke_training_of_every_kind_of_variant(variant, smoke_world, tmp_path):
     kind, sources = KINDS[variant]
-    assert cli_main(_args(variant, smoke_world, tmp_path)) == 0
+    assert cli_main(_args(variant, smoke_world, tmp_path, "train.epochs=1")) == 0
     run = _run_dir(tmp_path, variant)
     done = json.loads((run / "done.json").read_text())
-    assert done["steps"] == 4 and done["world_size"] == 1, kind
+    assert done["steps"] == 2 and done["world_size"] == 1, kind
     ckpt = load_checkpoint(run / "checkpoints" / "last.pt")  # weights_only=True
-    assert ckpt["epoch"] == 2 and ckpt["step"] == 4
+    assert ckpt["epoch"] == 1 and ckpt["step"] == 2 and ckpt["config"]["variant"] == variant
     assert ("pose" in ckpt) == (sources is not None and variant != "monodepth2_s")
-    assert load_checkpoint(run / "checkpoints" / "best.pt")["epoch"] in (1, 2)
-    assert ckpt["config"]["variant"] == variant
+    assert load_checkpoint(run / "checkpoints" / "best.pt")["epoch"] == 1
     assert all(torch.isfinite(v).all() for v in ckpt["depth"].values() if v.is_floating_point())
     losses = _curve(run, "train/loss")
-    assert [s for s, _ in losses] == [1, 2, 3, 4] and all(math.isfinite(v) for _, v in losses)
-    final = {k: v for k, v in _curve(run, "mask/final")}
-    assert all(0.0 <= v <= 1.0 for v in final.values())
-    assert math.isfinite(done["final_val"][done["selection_metric"]])
-    assert [s for s, _ in _curve(run, f"val/{done['selection_metric']}")] == [0, 2, 4]
-    snapshots = sorted(p.name for p in (run / "snapshots").glob("*.npz")) if sources else []
+    assert [s for s, _ in losses] == [1, 2] and all(math.isfinite(v) for _, v in losses)
+    assert all(0.0 <= v <= 1.0 for _, v in _curve(run, "mask/final"))
+    metric = done["selection_metric"]
+    assert metric == ("loss" if variant.startswith("odom") else "abs_rel")  # odometry: no depth GT
+    assert math.isfinite(done["final_val"][metric])
+    assert [s for s, _ in _curve(run, f"val/{metric}")] == [0, 2]  # before training, after epoch 1
     if sources is None:
         assert not (run / "snapshots").exists()
     else:
-        assert snapshots == ["pe_epoch000.npz", "pe_epoch001.npz", "pe_epoch002.npz"]
-        snap = load_snapshot(run / "snapshots" / "pe_epoch002.npz")
-        assert snap["errors"].shape == (sources, 64, 192) and int(snap["epoch"]) == 2
+        names = sorted(p.name for p in (run / "snapshots").glob("*.npz"))
+        assert names == ["pe_epoch000.npz", "pe_epoch001.npz"]
+        snap = load_snapshot(run / "snapshots" / "pe_epoch001.npz")
+        assert snap["errors"].shape == (sources, 64, 192) and int(snap["epoch"]) == 1
         mu, sigma = float(snap["mu"]), float(snap["sigma"])
         assert snap["bounds"] == pytest.approx([mu - sigma, mu + 0.5 * sigma], rel=1e-5)
 

@@ -245,7 +245,8 @@ def test_stand_in_run_writes_checkpoints_curves_snapshots_and_is_not_retrained(s
     assert ckpt["epoch"] == 3 and ckpt["step"] == 9 and "pose" not in ckpt
     assert ckpt["scheduler"]["lr"] == pytest.approx(0.002)  # after the milestone
     assert set(ckpt["val"]) >= {"abs_rel", "a1", "loss"}
-    assert (run / "checkpoints" / "best.pt").is_file()
+    best = load_checkpoint(run / "checkpoints" / "best.pt")
+    assert best["epoch"] == result.best_epoch and best["val"] == result.best_val  # not overwritten
     curves = run / "dvclive" / "plots" / "metrics"
     lr_rows = (curves / "train" / "lr.tsv").read_text().splitlines()[1:]
     assert [float(r.split("\t")[1]) for r in lr_rows] == pytest.approx([0.01] * 6 + [0.002] * 3)

@@ -373,10 +373,9 @@ class _Run:
                                    "gamma": cfg.train.lr_gamma, "epoch": epoch + 1, "lr": lr},
                         cfg=cfg, val=last_val, best=best, world_size=ctx.world_size)
                     checkpoint_data["initial_val"] = dict(initial_val)
-                    blob = _serialise(checkpoint_data)
-                    atomic_write_bytes(self.paths["last"], blob)
+                    atomic_write_bytes(self.paths["last"], _serialise(checkpoint_data))
                     if improved:
-                        atomic_write_bytes(self.paths["best"], blob)
+                        _copy_atomically(self.paths["last"], self.paths["best"])
                 ctx.barrier()
         finally:
             self.log.close()
@@ -436,6 +435,21 @@ def _flat(name: str) -> str:
     """``"photometric/0"`` -> ``"photometric_0"``: a curve name that is not also a folder of
     curves (``train/photometric`` is the total; dvclive's summary cannot hold both)."""
     return str(name).replace("/", "_")
+
+
+def _copy_atomically(source: Path, target: Path) -> None:
+    """``target`` becomes a copy of ``source``: a hard link (the next atomic write of ``source``
+    makes a new file, so the link keeps this content), or a full copy where links are not
+    possible; either way through a temporary name and a rename."""
+    import os
+
+    tmp = target.with_name(f".{target.name}.link.tmp")
+    tmp.unlink(missing_ok=True)
+    try:
+        os.link(source, tmp)
+    except OSError:
+        shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
 
 
 def _serialise(obj: Any) -> bytes:
