@@ -153,3 +153,21 @@ def test_depth_and_disparity_encodings():
 def test_axis_angle_is_a_rotation():
     R = axis_angle(np.array([0.1, -0.2, 0.3]))
     assert np.allclose(R @ R.T, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_exposure_drifts_smoothly_and_sensor_effects_are_seeded():
+    from dipe.config import RealismConfig
+    from dipe.synthetic.sensor import expose, exposure_gains
+
+    g = exposure_gains(4000, 0.05, np.random.default_rng(0))
+    logs = np.log(g)
+    assert np.std(logs) == pytest.approx(0.05, rel=0.25)
+    assert np.std(np.diff(logs)) < 0.4 * np.std(logs)  # consecutive frames change little
+    assert np.all(exposure_gains(10, 0.0, np.random.default_rng(0)) == 1.0)
+    rgb = np.full((8, 8, 3), 0.5, np.float32)
+    realism = RealismConfig(exposure_jitter=0.0, noise_std=0.0, blur_sigma=0.0, jpeg_quality=0)
+    assert np.all(expose(rgb, realism, np.random.default_rng(0), gain=1.2) == 153)  # round(0.6 * 255)
+    noisy = RealismConfig(noise_std=0.02)
+    a = expose(rgb, noisy, np.random.default_rng(1))
+    assert np.array_equal(a, expose(rgb, noisy, np.random.default_rng(1)))
+    assert a.std() > 2

@@ -9,6 +9,8 @@ output. A root whose manifest hash matches is left alone; one whose hash differs
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import multiprocessing
@@ -46,7 +48,7 @@ def code_hash() -> str:
     """SHA-256 of the generator's own source files: a code change invalidates old worlds."""
     h = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        if path.name in ("cli.py", "preview.py", "__init__.py"):
+        if path.name in ("cli.py", "preview.py", "checks.py", "__init__.py"):
             continue
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()
@@ -192,11 +194,30 @@ def _summarise(results: list[dict]) -> dict:
     }
 
 
+@contextlib.contextmanager
+def _locked(root: Path):
+    """Hold an exclusive lock on ``<root>.synth.lock`` so that two processes generating into the
+    same root take turns (the second then finds the world complete)."""
+    root.parent.mkdir(parents=True, exist_ok=True)
+    with open(root.parent / f".{root.name}.synth.lock", "w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def generate(syn: SyntheticConfig, data: DataConfig, root: str | Path, *, workers: int | None = None,
              force: bool = False, progress: bool = True) -> GenerateResult:
     """Write the world of ``syn`` into ``root`` (folder names from ``data``); skip if complete."""
-    start = time.perf_counter()
     root = Path(root)
+    with _locked(root):
+        return _generate(syn, data, root, workers=workers, force=force, progress=progress)
+
+
+def _generate(syn: SyntheticConfig, data: DataConfig, root: Path, *, workers: int | None,
+              force: bool, progress: bool) -> GenerateResult:
+    start = time.perf_counter()
     layout = Layout.from_data(data, root)
     digest = settings_hash(syn, data)
     manifest = read_manifest(root)

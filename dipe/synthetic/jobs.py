@@ -4,6 +4,7 @@ deterministic in (seed, its ids) alone, so jobs can run in any order and in para
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import cv2
@@ -136,6 +137,8 @@ class KittiDriveJob:
         gains = {c: exposure_gains(dr.frames, syn.realism.exposure_jitter,
                                    np.random.default_rng(seed_sequence(syn.seed, "kitti_sensor", dr.index, c)))
                  for c in (2, 3)}
+        # .jpg frames get their JPEG artefacts from being written as JPEG, not twice
+        realism = syn.realism if ext == ".png" else dataclasses.replace(syn.realism, jpeg_quality=0)
         for i in range(dr.frames):
             prims = world.prims(i)
             T_wv, T_w2, T_w3 = kitti_camera_poses(world, rig, i)
@@ -145,7 +148,7 @@ class KittiDriveJob:
                 fr = render_camera(world, prims, cam, T)
                 frames[c] = fr
                 rng = np.random.default_rng(seed_sequence(syn.seed, "kitti_sensor", dr.index, i, c))
-                img = expose(fr.rgb, syn.realism, rng, gains[c][i])
+                img = expose(fr.rgb, realism, rng, gains[c][i])
                 fmt.write_image(base / f"image_0{c}" / "data" / f"{name}{ext}", img,
                                 syn.realism.jpeg_quality or 95)
                 if c == 2:

@@ -59,7 +59,7 @@ def _facade(sp: SurfacePoints, nt: NoiseTable) -> np.ndarray:
     n = len(sp.seed)
     u, h = sp.face_uv()
     seed = sp.seed
-    grain = nt.fbm(u + seed % 97, h + 3.1 * (seed % 13), 1.5, 5, sp.fp)
+    grain = nt.fbm(u + seed % 97, h + 3.1 * (seed % 13), 1.5, 4, sp.fp)
     base = sp.colour * (0.78 + 0.45 * (grain - 0.5))[:, None]
     base = _mix(base, base * 0.6, box_coverage(h, -1.0, 0.5, sp.fp))  # plinth
     floor_h = 3.0 + 0.6 * hash01(seed, 1)
