@@ -5,7 +5,7 @@ Import rule (who may import whom; keep to it):
 - ``dipe.errors``, ``dipe.io``: depend on nothing of the project; ``dipe.config`` only on ``errors``.
 - ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
   project but each other (``masks`` may use ``photometric``).
-- ``dipe.objective``: the above. ``dipe.nets``: nothing of the project but ``dipe.io``.
+- ``dipe.objective``: the above. ``dipe.nets``: ``dipe.io`` and ``dipe.geometry``.
 - ``dipe.data``: ``config``, ``io``, ``geometry``. ``dipe.synthetic``: ``config``, ``io``,
   ``geometry`` (it writes the formats that ``dipe.data`` reads, without importing the readers).
 - ``dipe.evaluate`` (re-exported as ``dipe.metrics``): ``config``, ``io``, ``data``, ``nets``,
