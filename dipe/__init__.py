@@ -1,6 +1,7 @@
 """dipe: a reproducible replication of DiPE (Jiang et al., IEEE Sensors Journal).
 
-Import rule (who may import whom; keep to it):
+Import rule (who may import whom; keep to it). Every module may import ``dipe.errors``,
+``dipe.io`` and ``dipe.config``; beyond those:
 
 - ``dipe.errors``, ``dipe.io``: depend on nothing of the project; ``dipe.config`` only on ``errors``.
 - ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
