@@ -12,7 +12,10 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
 - ``dipe.evaluate`` (re-exported as ``dipe.metrics``): ``config``, ``io``, ``data``, ``nets``,
   ``geometry``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
-- ``dipe.cli``: everything, imported lazily per subcommand.
+- ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
+  import ``dipe.cli`` for the shared options.
+
+``tests/test_import_rule.py`` enforces this.
 """
 
 __version__ = "0.1.0"
