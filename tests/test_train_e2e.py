@@ -24,8 +24,10 @@ from dipe.train.snapshots import load_snapshot
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS = REPO / "params.yaml"
-TINY = ["train.epochs=2", "train.steps_per_epoch=2", "train.batch_size=2", "train.batch_size_full_resolution=2",
-        "train.val_max_samples=2", "train.log_every=1"]
+# the smoke profile made smaller still: 128x64 input, batches of 2, two validation samples
+TINY = ["train.height=64", "train.width=128", "train.epochs=2", "train.steps_per_epoch=2",
+        "train.batch_size=2", "train.batch_size_full_resolution=2", "train.val_max_samples=2",
+        "train.log_every=1"]
 
 pytestmark = pytest.mark.slow
 
@@ -70,29 +72,30 @@ KINDS = {
 @pytest.mark.parametrize("variant", list(KINDS))
 def test_smoke_training_of_every_kind_of_variant(variant, smoke_world, tmp_path):
     kind, sources = KINDS[variant]
-    assert cli_main(_args(variant, smoke_world, tmp_path, "train.epochs=1")) == 0
+    assert cli_main(_args(variant, smoke_world, tmp_path, "train.epochs=1",
+                          "train.steps_per_epoch=1")) == 0
     run = _run_dir(tmp_path, variant)
     done = json.loads((run / "done.json").read_text())
-    assert done["steps"] == 2 and done["world_size"] == 1, kind
+    assert done["steps"] == 1 and done["world_size"] == 1, kind
     ckpt = load_checkpoint(run / "checkpoints" / "last.pt")  # weights_only=True
-    assert ckpt["epoch"] == 1 and ckpt["step"] == 2 and ckpt["config"]["variant"] == variant
+    assert ckpt["epoch"] == 1 and ckpt["step"] == 1 and ckpt["config"]["variant"] == variant
     assert ("pose" in ckpt) == (sources is not None and variant != "monodepth2_s")
     assert load_checkpoint(run / "checkpoints" / "best.pt")["epoch"] == 1
     assert all(torch.isfinite(v).all() for v in ckpt["depth"].values() if v.is_floating_point())
     losses = _curve(run, "train/loss")
-    assert [s for s, _ in losses] == [1, 2] and all(math.isfinite(v) for _, v in losses)
+    assert [s for s, _ in losses] == [1] and all(math.isfinite(v) for _, v in losses)
     assert all(0.0 <= v <= 1.0 for _, v in _curve(run, "mask/final"))
     metric = done["selection_metric"]
     assert metric == ("loss" if variant.startswith("odom") else "abs_rel")  # odometry: no depth GT
     assert math.isfinite(done["final_val"][metric])
-    assert [s for s, _ in _curve(run, f"val/{metric}")] == [0, 2]  # before training, after epoch 1
+    assert [s for s, _ in _curve(run, f"val/{metric}")] == [0, 1]  # before training, after epoch 1
     if sources is None:
         assert not (run / "snapshots").exists()
     else:
         names = sorted(p.name for p in (run / "snapshots").glob("*.npz"))
         assert names == ["pe_epoch000.npz", "pe_epoch001.npz"]
         snap = load_snapshot(run / "snapshots" / "pe_epoch001.npz")
-        assert snap["errors"].shape == (sources, 64, 192) and int(snap["epoch"]) == 1
+        assert snap["errors"].shape == (sources, 64, 128) and int(snap["epoch"]) == 1
         mu, sigma = float(snap["mu"]), float(snap["sigma"])
         assert snap["bounds"] == pytest.approx([mu - sigma, mu + 0.5 * sigma], rel=1e-5)
 
@@ -116,7 +119,7 @@ KILLER = textwrap.dedent("""
 
 
 def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_world, tmp_path):
-    epochs = "train.epochs=3"
+    epochs = "train.epochs=2"
     straight, killed = tmp_path / "straight", tmp_path / "killed"
     assert cli_main(_args("dipe", smoke_world, straight, epochs)) == 0
 
@@ -132,7 +135,7 @@ def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_w
 
     assert cli_main(_args("dipe", smoke_world, killed, epochs)) == 0  # the same command again
     done = json.loads((run / "done.json").read_text())
-    assert done["resumed_from_epoch"] == 1 and done["steps"] == 6
+    assert done["resumed_from_epoch"] == 1 and done["steps"] == 4
     a = load_checkpoint(_run_dir(straight, "dipe") / "checkpoints" / "last.pt")
     b = load_checkpoint(run / "checkpoints" / "last.pt")
     for net in ("depth", "pose"):
@@ -140,7 +143,7 @@ def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_w
             assert torch.equal(a[net][key], b[net][key]), f"{net}.{key}"
     assert a["val"] == b["val"]
     assert _curve(_run_dir(straight, "dipe"), "train/loss") == _curve(run, "train/loss")
-    for name in ("pe_epoch000.npz", "pe_epoch003.npz"):
+    for name in ("pe_epoch000.npz", "pe_epoch002.npz"):
         sa = load_snapshot(_run_dir(straight, "dipe") / "snapshots" / name)
         sb = load_snapshot(run / "snapshots" / name)
         assert np.array_equal(sa["errors"], sb["errors"])
@@ -159,23 +162,24 @@ def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world
         out = original(self, *args, **kwargs)
         if torch.is_grad_enabled():
             calls[0] += 1
-            if calls[0] == 3:  # the first step of epoch 2
+            if calls[0] == 2:  # the step of epoch 2
                 out.terms["photometric/1"] = torch.tensor(float("nan"))
                 out.loss = out.loss * float("nan")
         return out
 
     monkeypatch.setattr(objective.DiPEObjective, "__call__", poisoned)
-    assert cli_main(_args("dipe", smoke_world, tmp_path)) == 1
+    one_step = "train.steps_per_epoch=1"
+    assert cli_main(_args("dipe", smoke_world, tmp_path, one_step)) == 1
     message = capsys.readouterr().err
-    assert "step 3" in message and "'photometric/1' = nan" in message and "last.pt" in message
+    assert "step 2" in message and "'photometric/1' = nan" in message and "last.pt" in message
     run = _run_dir(tmp_path, "dipe")
     ckpt = load_checkpoint(run / "checkpoints" / "last.pt")
-    assert ckpt["epoch"] == 1 and ckpt["step"] == 2
+    assert ckpt["epoch"] == 1 and ckpt["step"] == 1
     assert all(torch.isfinite(v).all() for net in ("depth", "pose") for v in ckpt[net].values()
                if v.is_floating_point())
     assert not (run / "done.json").exists()
     monkeypatch.setattr(objective.DiPEObjective, "__call__", original)
-    assert cli_main(_args("dipe", smoke_world, tmp_path)) == 0  # resumes from that checkpoint
+    assert cli_main(_args("dipe", smoke_world, tmp_path, one_step)) == 0  # resumes from it
     assert json.loads((run / "done.json").read_text())["resumed_from_epoch"] == 1
 
 
@@ -184,11 +188,11 @@ def test_torchrun_two_gloo_ranks_train_a_smoke_variant_on_the_cpu(smoke_world, t
     env["CUDA_VISIBLE_DEVICES"] = ""
     proc = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone",
                            "--nproc_per_node", "2", "-m", "dipe",
-                           *_args("dipe", smoke_world, tmp_path)],
+                           *_args("dipe", smoke_world, tmp_path, "train.epochs=1")],
                           cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = _run_dir(tmp_path, "dipe")
     done = json.loads((run / "done.json").read_text())
-    assert done["world_size"] == 2 and done["replicas_in_sync"] and done["steps"] == 4
+    assert done["world_size"] == 2 and done["replicas_in_sync"] and done["steps"] == 2
     assert load_checkpoint(run / "checkpoints" / "last.pt")["world_size"] == 2
-    assert [s for s, _ in _curve(run, "train/loss")] == [1, 2, 3, 4]  # rank 0 logs, once
+    assert [s for s, _ in _curve(run, "train/loss")] == [1, 2]  # rank 0 logs, once

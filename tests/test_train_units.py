@@ -244,7 +244,7 @@ def test_stand_in_run_writes_checkpoints_curves_snapshots_and_is_not_retrained(s
     ckpt = _weights(run)
     assert ckpt["epoch"] == 3 and ckpt["step"] == 9 and "pose" not in ckpt
     assert ckpt["scheduler"]["lr"] == pytest.approx(0.002)  # after the milestone
-    assert set(ckpt["val"]) >= {"abs_rel", "a1", "loss"}
+    assert set(ckpt["val"]) == {"abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3"}
     best = load_checkpoint(run / "checkpoints" / "best.pt")
     assert best["epoch"] == result.best_epoch and best["val"] == result.best_val  # not overwritten
     curves = run / "dvclive" / "plots" / "metrics"

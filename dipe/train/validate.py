@@ -1,6 +1,6 @@
 """Validation during training: depth metrics on the fixed validation subset, for model selection
-and the curves; also the objective's loss there (the selection metric where a split has no depth
-ground truth).
+and the curves; where the split has no depth ground truth (KITTI odometry), the objective's loss
+there instead.
 
 Metrics follow the Eigen protocol's rules without its crop: the prediction is resized to the
 ground truth's size, only pixels with GT in (min_depth, max_depth] count, monocular predictions are
@@ -59,9 +59,10 @@ def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scalin
 def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.device, *,
              median_scaling: bool, min_depth: float = 1e-3, max_depth: float = 80.0,
              total: int | None = None, progress: bool = True) -> dict[str, float]:
-    """Mean depth metrics and objective loss over ``batches`` (collated validation items with
-    ``"depth_gt"``, list or (B,1,H0,W0)). ``module`` is the unwrapped training module; it is put in
-    eval mode and back in train mode afterwards."""
+    """Mean depth metrics over ``batches`` (collated validation items with ``"depth_gt"``, list or
+    (B,1,H0,W0)), or the mean objective ``"loss"`` where items have no ``"depth_gt"``.
+    ``module`` is the unwrapped training module; it is put in eval mode and back in train mode
+    afterwards."""
     from dipe.train.tasks import to_device
 
     was_training = module.training
@@ -72,11 +73,10 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
     try:
         for batch in tqdm(batches, total=total, desc="validate", leave=False, disable=not progress):
             batch = to_device(batch, device)
-            output = module(batch, outlier_enabled=True)
             n = batch["color_aug"].shape[0]
-            loss_sum += float(output.loss) * n
-            loss_count += n
-            if "depth_gt" not in batch:
+            if "depth_gt" not in batch:  # no ground truth: the objective is the measure
+                loss_sum += float(module(batch, outlier_enabled=True).loss) * n
+                loss_count += n
                 continue
             pred = module.depth.predict_depth(batch["color_aug"][:, 0])
             for b in range(n):
