@@ -34,6 +34,7 @@ __all__ = ["GENERATOR_VERSION", "MANIFEST", "GenerateResult", "generate", "setti
 
 GENERATOR_VERSION = 1
 MANIFEST = "synthetic_manifest.json"
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 @dataclass(frozen=True)
@@ -240,12 +241,23 @@ def _generate(syn: SyntheticConfig, data: DataConfig, root: Path, *, workers: in
             if bar:
                 bar.update()
     else:
-        ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            for res in pool.map(run_job, jobs):
-                results.append(res)
-                if bar:
-                    bar.update()
+        # spawn, not fork: a forked child can inherit a lock held by a BLAS or OpenCV thread of
+        # the parent and hang; single-threaded numerics in the workers (they are the parallelism)
+        ctx = multiprocessing.get_context("spawn")
+        saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+        os.environ.update({k: "1" for k in _THREAD_VARS})
+        try:
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+                for res in pool.map(run_job, jobs):
+                    results.append(res)
+                    if bar:
+                        bar.update()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
     if bar:
         bar.close()
     order = {"kitti": 0, "odometry": 1, "cityscapes": 2}
