@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 import tempfile
 import time
@@ -25,6 +26,11 @@ sys.path.insert(0, str(REPO))
 
 from dipe.cli import add_common  # noqa: E402
 from dipe.config import load_config  # noqa: E402
+
+
+def _curve(path: Path) -> list[tuple[int, float]]:
+    rows = path.read_text().splitlines()[1:]
+    return [(int(r.split("\t")[0]), float(r.split("\t")[1])) for r in rows]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,6 +52,9 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         result = train(cfg, restart=True)
         wall = time.perf_counter() - start
+        curves = Path(result.run_dir) / "dvclive" / "plots" / "metrics"
+        windows = [v for _, v in _curve(curves / "train" / "samples_per_second.tsv")]
+        val_curve = _curve(curves / "val" / "abs_rel.tsv")
     t = cfg.train
     before = result.initial_val.get("abs_rel", math.nan)
     after = result.final_val.get("abs_rel", math.nan)
@@ -55,10 +64,12 @@ def main(argv: list[str] | None = None) -> int:
           f"device {device}")
     print(f"steps: {result.steps} ({t.epochs} epochs x {result.steps // max(1, t.epochs)}), "
           f"outlier warm-up {t.outlier_warmup_steps} steps")
-    print(f"samples/s: {result.samples_per_second:.2f}")
+    print(f"samples/s: {result.samples_per_second:.2f} over all steps; median of the "
+          f"{len(windows)} logging windows {statistics.median(windows):.2f} (robust to other load)")
     print(f"peak memory: {result.peak_memory_mb:.0f} MiB")
     print(f"val abs rel: step 0 {before:.4f} -> end {after:.4f} (best {best:.4f}, epoch "
           f"{result.best_epoch})")
+    print("val abs rel by step: " + ", ".join(f"{step}: {value:.4f}" for step, value in val_curve))
     print(f"wall time: {wall:.1f} s (training, validation, checkpoints)")
     return 0
 
