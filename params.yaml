@@ -41,8 +41,8 @@ profiles:
       kitti: {width: 416, height: 128, dates: 2, train_drives: 6, val_drives: 2, test_drives: 3,
               frames_per_drive: 80, test_frames_per_drive: 20, benchmark_val_frames: 60}
       odometry: {sequences: 11, frames_per_sequence: 60, width: 416, height: 128}
-      cityscapes: {width: 384, height: 192, train_cities: 2, val_cities: 2, test_cities: 2,
-                   snippets_per_city: 6}
+      cityscapes: {width: 384, height: 192, train_cities: 2, val_cities: 1, test_cities: 2,
+                   snippets_per_city: 5}
     train:
       height: 64
       width: 192

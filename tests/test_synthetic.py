@@ -195,9 +195,9 @@ def test_warping_reproduces_the_static_background_not_the_moving_objects(world):
 
 
 # -------------------------------------------------------------------------------- velodyne / GT
-def _project_own(date_dir: Path, scan: Path, shape) -> np.ndarray:
-    """A minimal, independent KITTI projection: P_rect_02 R_rect_00 [R|T], 0-based rounded pixel,
-    camera z, nearest point per pixel."""
+def _project_points(date_dir: Path, scan: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A minimal, independent KITTI projection of a scan into camera 2: P_rect_02 R_rect_00 [R|T]
+    from the written files. Returns u, v (sub-pixel, 0-based) and camera z of the points in front."""
     cam = _calib(date_dir / "calib_cam_to_cam.txt")
     velo = _calib(date_dir / "calib_velo_to_cam.txt")
     T = np.eye(4)
@@ -210,10 +210,16 @@ def _project_own(date_dir: Path, scan: Path, shape) -> np.ndarray:
     pts = pts[pts[:, 0] >= 0]
     uvw = pts @ P[:, :3].T + P[:, 3]
     z = uvw[:, 2]
-    u, v = np.round(uvw[:, 0] / z).astype(int), np.round(uvw[:, 1] / z).astype(int)
-    ok = (z > 0) & (u >= 0) & (v >= 0) & (u < shape[1]) & (v < shape[0])
+    keep = z > 0.1
+    return uvw[keep, 0] / z[keep], uvw[keep, 1] / z[keep], z[keep]
+
+
+def _sparse_depth(u, v, z, shape) -> np.ndarray:
+    """Rounded pixels, nearest point per pixel, 0 = none."""
+    ui, vi = np.round(u).astype(int), np.round(v).astype(int)
+    ok = (ui >= 0) & (vi >= 0) & (ui < shape[1]) & (vi < shape[0])
     depth = np.full(shape, np.inf)
-    np.minimum.at(depth, (v[ok], u[ok]), z[ok])
+    np.minimum.at(depth, (vi[ok], ui[ok]), z[ok])
     depth[np.isinf(depth)] = 0
     return depth
 
@@ -221,7 +227,7 @@ def _project_own(date_dir: Path, scan: Path, shape) -> np.ndarray:
 def test_velodyne_points_land_on_the_rendered_depth(world):
     try:
         from dipe.data.kitti import depth_from_velodyne
-    except ImportError:  # the project's reader is not there: an independent minimal projection
+    except ImportError:  # the project's reader is not there: the independent projection only
         depth_from_velodyne = None
     plan = make_plan(TINY)
     for drive in plan.drives:
@@ -229,21 +235,36 @@ def test_velodyne_points_land_on_the_rendered_depth(world):
         date_dir = world / "kitti_raw" / drive.date
         for frame in (0, drive.frames - 1):
             scan = date_dir / drive.folder / "velodyne_points" / "data" / f"{frame:010d}.bin"
-            dense = truth["depth"][frame]
+            dense = truth["depth"][frame].astype(np.float64)
+            H, W = dense.shape
+            u, v, z = _project_points(date_dir, scan)
+            # exact: inverse depth is affine in the pixel coordinates on a plane, so interpolating
+            # the rendered inverse depth at the point's sub-pixel position gives back its depth
+            # wherever the four pixels around it see the same surface
+            inside = (u >= 0) & (v >= 0) & (u < W - 1) & (v < H - 1)
+            u, v, z = u[inside], v[inside], z[inside]
+            u0, v0 = np.floor(u).astype(int), np.floor(v).astype(int)
+            fu, fv = u - u0, v - v0
+            quad = np.stack([dense[v0, u0], dense[v0, u0 + 1], dense[v0 + 1, u0], dense[v0 + 1, u0 + 1]])
+            ok = (quad > 0).all(0) & (quad.max(0) < 1.1 * quad.min(0))  # one surface, no edge
+            inv = 1.0 / np.where(quad > 0, quad, 1.0)
+            interp = ((1 - fu) * (1 - fv) * inv[0] + fu * (1 - fv) * inv[1] + (1 - fu) * fv * inv[2]
+                      + fu * fv * inv[3])
+            rel = np.abs(1.0 / interp[ok] - z[ok]) / z[ok]
+            assert ok.sum() > 1000
+            assert np.median(rel) < 1e-3  # the float16 truth rounds to 5e-4
+            assert np.mean(rel < 1e-2) > 0.95  # the rest: surfaces the scanner sees past the camera's
+            # through the project's reader (0-based pixels, camera z): the rendered depth at the
+            # rounded pixel, which is at most half a pixel away from the point
             if depth_from_velodyne is not None:
                 sparse = depth_from_velodyne(date_dir, scan, cam=2, velodyne_depth=False, devkit_offset=False)
-                assert np.array_equal(sparse > 0, _project_own(date_dir, scan, dense.shape) > 0)
+                own = _sparse_depth(*_project_points(date_dir, scan), dense.shape)
+                assert np.allclose(sparse, own, rtol=1e-5, atol=0)
             else:
-                sparse = _project_own(date_dir, scan, dense.shape)
-            assert sparse.shape == dense.shape
+                sparse = _sparse_depth(*_project_points(date_dir, scan), dense.shape)
             hit = (sparse > 0) & (dense > 0)
-            assert hit.sum() > 0.15 * (sparse > 0).size * 0.3
             rel = np.abs(sparse[hit] - dense[hit]) / dense[hit]
-            # the point and the pixel centre are at most half a pixel apart: on a surface the
-            # depths agree to that rounding, only occlusion edges (seen differently from the
-            # scanner 0.27 m behind the camera) differ more
-            assert np.median(rel) < 0.01
-            assert np.mean(rel < 0.05) > 0.9
+            assert hit.sum() > 1000 and np.median(rel) < 0.015 and np.mean(rel < 0.05) > 0.9
 
 
 def test_benchmark_ground_truth_and_selection(world):
