@@ -28,7 +28,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import torch
 from torch.utils.data import DataLoader, Subset
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 from dipe.config import Config, load_config, to_dict
 from dipe.io import atomic_write_bytes, atomic_write_json, load_checkpoint, read_json

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from torch.utils.data import default_collate
-from tqdm.auto import tqdm
+from tqdm import tqdm
 
 __all__ = ["collate", "image_depth_errors", "validate"]
 
