@@ -98,6 +98,6 @@ def contact_sheet(root: str | Path, out: str | Path, frames: int = 3) -> Path:
     fig.tight_layout(rect=(0.02, 0.02, 1, 1))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=90)
     plt.close(fig)
     return out
