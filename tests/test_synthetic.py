@@ -360,3 +360,10 @@ def test_the_test_set_has_every_motion_pattern_somewhere():
     drive = next(d for d in plan.drives if d.role == "test")
     patterns = {a.pattern for a in drive_world(TINY, drive).agents.agents}
     assert {MOTION.SIMILAR, MOTION.DISSIMILAR, MOTION.SLOW, MOTION.PEDESTRIAN, MOTION.CYCLIST} <= patterns
+
+
+def test_never_writes_outside_its_root(tmp_path):
+    outside = DataConfig(root="unused", kitti_raw=str(tmp_path / "real_kitti"))
+    with pytest.raises(ValueError, match="outside the output folder"):
+        generate(TINY, outside, tmp_path / "world", progress=False)
+    assert not (tmp_path / "real_kitti").exists()

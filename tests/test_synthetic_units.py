@@ -10,7 +10,7 @@ from dipe.synthetic import formats as fmt
 from dipe.synthetic.labels import CS
 from dipe.synthetic.noise import NoiseTable, box_coverage, hash01
 from dipe.synthetic.prims import ELLIPSOID, Mat, PrimBuilder
-from dipe.synthetic.render import SKY, cast_scan, render_camera
+from dipe.synthetic.render import cast_scan, render_camera
 from dipe.synthetic.rig import (CAM_FROM_VEHICLE_AXES, PinholeCamera, axis_angle, kitti_rig, make_pose,
                                 round_written)
 from dipe.synthetic.road import CrossSection, Road

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dipe.synthetic.labels import CS, MOTION
+from dipe.synthetic.labels import CS
 from dipe.synthetic.prims import Mat, Prims
 from dipe.synthetic.road import Road
 

@@ -34,6 +34,7 @@ __all__ = ["GENERATOR_VERSION", "MANIFEST", "GenerateResult", "generate", "setti
 
 GENERATOR_VERSION = 1
 MANIFEST = "synthetic_manifest.json"
+LOCK = ".synth.lock"
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -197,10 +198,10 @@ def _summarise(results: list[dict]) -> dict:
 
 @contextlib.contextmanager
 def _locked(root: Path):
-    """Hold an exclusive lock on ``<root>.synth.lock`` so that two processes generating into the
+    """Hold an exclusive lock on ``<root>/.synth.lock`` so that two processes generating into the
     same root take turns (the second then finds the world complete)."""
-    root.parent.mkdir(parents=True, exist_ok=True)
-    with open(root.parent / f".{root.name}.synth.lock", "w") as handle:
+    root.mkdir(parents=True, exist_ok=True)
+    with open(root / LOCK, "w") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX)
         try:
             yield
@@ -220,6 +221,10 @@ def _generate(syn: SyntheticConfig, data: DataConfig, root: Path, *, workers: in
               force: bool, progress: bool) -> GenerateResult:
     start = time.perf_counter()
     layout = Layout.from_data(data, root)
+    for path in layout.owned():  # never write (or delete) outside the world's own root
+        if not path.resolve().is_relative_to(root.resolve()):
+            raise ValueError(f"{path}: outside the output folder {root}; the synthetic world's dataset "
+                             "folders (data.kitti_raw, ...) must be relative paths")
     digest = settings_hash(syn, data)
     manifest = read_manifest(root)
     if manifest is not None and manifest.get("settings_hash") == digest and not force:
@@ -263,7 +268,7 @@ def _generate(syn: SyntheticConfig, data: DataConfig, root: Path, *, workers: in
     order = {"kitti": 0, "odometry": 1, "cityscapes": 2}
     results.sort(key=lambda r: (order[r["kind"]], str(r.get("drive", r.get("sequence", r.get("snippet"))))))
     split_counts = _write_splits(syn, layout, plan)
-    files = [p for p in root.rglob("*") if p.is_file() and p.name != MANIFEST]
+    files = [p for p in root.rglob("*") if p.is_file() and p.name not in (MANIFEST, LOCK)]
     manifest = {
         **_settings(syn, data),
         "settings_hash": digest,

@@ -12,7 +12,7 @@ import numpy as np
 
 from dipe.config import SyntheticConfig
 from dipe.synthetic import formats as fmt
-from dipe.synthetic.labels import CS, MOTION
+from dipe.synthetic.labels import CS, CS_OBJECT_IDS
 from dipe.synthetic.plan import (ANNOTATED_FRAME, SNIPPET_LENGTH, DrivePlan, Layout, OdometryPlan,
                                  SnippetPlan, seed_sequence)
 from dipe.synthetic.render import Frame, cast_scan, render_camera
@@ -364,7 +364,7 @@ class SnippetJob:
                 if syn.truth:
                     np.savez_compressed(_truth_path(lay, f"cityscapes/{sn.official}", name), depth=depth,
                                         semantic=semantic, K=rig.K, baseline=rig.baseline)
-                objects = np.isin(semantic, [CS.PERSON, CS.RIDER, CS.CAR, CS.TRUCK, CS.BUS, CS.BICYCLE])
+                objects = np.isin(semantic, CS_OBJECT_IDS)
                 stats["annotated_pixels"] = int(semantic[: int(H * 0.75)].size)
                 stats["object_pixels"] = int(objects[: int(H * 0.75)].sum())
         stats["agents"] = _agent_counts(world)
