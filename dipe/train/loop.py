@@ -212,7 +212,6 @@ class _Run:
 
     # ------------------------------------------------------------------ the run
     def execute(self, restart: bool) -> RunResult:
-        cfg, ctx = self.cfg, self.ctx
         if restart:
             self._discard()
         if self.paths["done"].is_file():
@@ -224,180 +223,207 @@ class _Run:
         if self.paths["last"].is_file():
             checkpoint = load_checkpoint(self.paths["last"])
             self._check_identity(checkpoint.get("config", {}), self.paths["last"])
-
-        _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
-        module = _training_module(cfg.method, weights=_weights_argument(cfg)).to(ctx.device)
-        parameters = [p for net in module.nets.values() for p in net.parameters()]
-        optimizer = torch.optim.Adam(parameters, lr=learning_rate(cfg.train, 0))
-
-        train_set, val_set = _datasets(cfg)
-        val_subset = validation_indices(len(val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
-        if not 0 <= cfg.train.snapshot_index < len(val_set):
-            raise ValueError(f"train.snapshot_index = {cfg.train.snapshot_index}: the validation "
-                             f"split has {len(val_set)} samples")
-        batch_size = cfg.batch_size
-        steps = steps_per_epoch(cfg.train, len(train_set), batch_size, ctx.world_size)
-
-        start_epoch, step = 0, 0
-        best: dict[str, Any] = {}
+        self._build()
         if checkpoint is not None:
-            for name, net in module.nets.items():
-                if name not in checkpoint:
-                    raise ValueError(f"{self.paths['last']}: no {name!r} weights in the checkpoint")
-                net.load_state_dict(checkpoint[name])
-            optimizer.load_state_dict(checkpoint["optimizer"])
-            start_epoch, step = int(checkpoint["epoch"]), int(checkpoint["step"])
-            best = dict(checkpoint.get("best") or {})
-            if int(checkpoint.get("world_size", 1)) != ctx.world_size:
-                self._say(f"resuming a run of {checkpoint.get('world_size')} ranks on "
-                          f"{ctx.world_size}: the data order differs from an uninterrupted run")
-            self._say(f"resuming after epoch {start_epoch} (step {step}) from {self.paths['last']}")
-
-        network = module
-        if ctx.distributed:
-            network = torch.nn.parallel.DistributedDataParallel(
-                module, device_ids=[ctx.device.index] if ctx.device.type == "cuda" else None,
-                find_unused_parameters=True)  # heads unused with num_scales < 4; finds tensors in dataclass outputs
-        if ctx.is_main:
-            self.log = RunLogger(self.paths["dvclive"],
-                                 resume_step=step if checkpoint is not None else None)
-
-        val_loader = DataLoader(Subset(val_set, val_subset), batch_size=batch_size, shuffle=False,
-                                num_workers=cfg.data.num_workers, collate_fn=collate,
-                                worker_init_fn=_worker_init())
-        snapshot_batch = to_device(collate([val_set[cfg.train.snapshot_index]]), ctx.device)
-        median_scaling = cfg.method.supervision == "mono"
-        due_snapshots = set(snapshot_epochs(cfg.train)) if module.photometric else set()
-
-        def run_validation() -> dict[str, float]:
-            return validate(module, val_loader, ctx.device, median_scaling=median_scaling,
-                            min_depth=cfg.evaluate.min_depth, max_depth=cfg.evaluate.max_depth,
-                            total=len(val_loader), progress=ctx.is_main)
-
-        def take_snapshot(epoch: int) -> None:
-            data = photometric_snapshot(module, snapshot_batch, cfg.method.outlier_lower,
-                                        cfg.method.outlier_upper)
-            save_snapshot(self.paths["run"], epoch, step, cfg.train.snapshot_index, data)
-
+            self._load(checkpoint)
+        self._connect(resuming=checkpoint is not None)
         # Random state: seeded (fresh) or restored (resume) last, so that nothing set up above
         # (DDP, dvclive, loaders) can shift what the epochs draw.
         if checkpoint is not None:
             run_state.restore_rng(checkpoint["rng"])
         else:
-            _seed_everything(derived_seed("run", cfg.train.seed, ctx.rank))
-        initial_val: dict[str, float] = {}
-        if checkpoint is None:
-            if ctx.is_main:
-                initial_val = run_validation()
-                self.log.log(0, {f"val/{k}": v for k, v in initial_val.items()})
-                self._say("step 0 validation: " + _fmt(initial_val))
-                if 0 in due_snapshots:
-                    take_snapshot(0)
-            ctx.barrier()
-        else:
-            initial_val = dict(checkpoint.get("initial_val") or {})
-
-        outlier_used = "outlier" in cfg.method.masks
-        warmup = cfg.train.outlier_warmup_steps
-        if outlier_used and warmup > 0 and step < warmup:
-            self._say(f"outlier masking is off for the first {warmup} steps (warm-up)")
-        samples_seen, train_seconds = 0, 0.0
-        last_val: dict[str, float] = dict(checkpoint.get("val") or {}) if checkpoint else {}
-
+            _seed_everything(derived_seed("run", self.cfg.train.seed, self.ctx.rank))
+            self._before_training()
         try:
-            for epoch in range(start_epoch, cfg.train.epochs):
-                lr = learning_rate(cfg.train, epoch)
-                for group in optimizer.param_groups:
-                    group["lr"] = lr
-                indices = epoch_indices(len(train_set), cfg.train.seed, epoch, ctx.rank,
-                                        ctx.world_size, steps * batch_size)
-                loader = DataLoader(
-                    train_set, batch_size=batch_size, sampler=IndexSampler(indices), drop_last=True,
-                    num_workers=cfg.data.num_workers, collate_fn=collate,
-                    generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed,
-                                                                         epoch, ctx.rank)),
-                    pin_memory=ctx.device.type == "cuda", worker_init_fn=_worker_init())
-                network.train()
-                window = _Window()
-                bar = tqdm(loader, total=steps, desc=f"epoch {epoch + 1}/{cfg.train.epochs}",
-                           disable=not ctx.is_main, leave=False)
-                tick = time.perf_counter()
-                for batch in bar:
-                    outlier_enabled = step >= warmup
-                    if outlier_used and warmup > 0 and step == warmup:
-                        self._say(f"outlier masking switches on at step {step + 1}")
-                    batch = to_device(batch, ctx.device)
-                    output = network(batch, outlier_enabled=outlier_enabled)
-                    culprit = first_non_finite(output.loss, output.terms)
-                    if not ctx.all_true(culprit is None):
-                        name, value = culprit if culprit else ("(on another rank)", float("nan"))
-                        last = str(self.paths["last"]) if self.paths["last"].is_file() else None
-                        raise NonFiniteLossError(step + 1, name, value, last)
-                    optimizer.zero_grad(set_to_none=True)
-                    output.loss.backward()
-                    optimizer.step()
-                    step += 1
-                    now = time.perf_counter()
-                    n = batch["color_aug"].shape[0] * ctx.world_size
-                    window.add(output, n, now - tick)
-                    samples_seen += n
-                    train_seconds += now - tick
-                    if step % cfg.train.log_every == 0 or window.steps == steps:
-                        values = window.means()
-                        values.update({"train/lr": lr, "train/epoch": epoch + 1,
-                                       "train/outlier_enabled": float(outlier_enabled and outlier_used),
-                                       "train/peak_memory_mb": _peak_memory_mb(ctx.device)})
-                        self.log.log(step, values)
-                        bar.set_postfix(loss=f"{values['train/loss']:.4f}",
-                                        sps=f"{values['train/samples_per_second']:.1f}")
-                        window.reset_rate()
-                    tick = time.perf_counter()
-                bar.close()
-
-                if ctx.is_main:
-                    last_val = run_validation()
-                    self.log.log(step, {f"val/{k}": v for k, v in last_val.items()})
-                    metric = "abs_rel" if "abs_rel" in last_val else "loss"
-                    improved = not best or last_val.get(metric, float("inf")) < best["value"]
-                    if improved:
-                        best = {"metric": metric, "value": float(last_val.get(metric, float("nan"))),
-                                "epoch": epoch + 1, "val": dict(last_val)}
-                    if epoch + 1 in due_snapshots:
-                        take_snapshot(epoch + 1)
-                    self._say(f"epoch {epoch + 1}/{cfg.train.epochs} (step {step}): "
-                              + _fmt(last_val) + (" (best)" if improved else ""))
-                    checkpoint_data = run_state.make_checkpoint(
-                        epoch=epoch + 1, step=step, nets=module.nets, optimizer=optimizer,
-                        scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
-                                   "milestones": list(cfg.train.lr_milestones),
-                                   "gamma": cfg.train.lr_gamma, "epoch": epoch + 1, "lr": lr},
-                        cfg=cfg, val=last_val, best=best, world_size=ctx.world_size)
-                    checkpoint_data["initial_val"] = dict(initial_val)
-                    atomic_write_bytes(self.paths["last"], _serialise(checkpoint_data))
-                    if improved:
-                        _copy_atomically(self.paths["last"], self.paths["best"])
-                ctx.barrier()
+            for epoch in range(self.start_epoch, self.cfg.train.epochs):
+                lr = learning_rate(self.cfg.train, epoch)
+                self._train_epoch(epoch, lr)
+                self._end_epoch(epoch, lr)
         finally:
             self.log.close()
+        return self._finish(resumed_from=self.start_epoch if checkpoint is not None else None)
 
-        in_sync = ctx.same_on_all_ranks(p for p in parameters)
+    def _build(self) -> None:
+        """Networks, optimiser, datasets and the step count; the state of a fresh run."""
+        cfg, ctx = self.cfg, self.ctx
+        _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
+        self.module = _training_module(cfg.method, weights=_weights_argument(cfg)).to(ctx.device)
+        self.parameters = [p for net in self.module.nets.values() for p in net.parameters()]
+        self.optimizer = torch.optim.Adam(self.parameters, lr=learning_rate(cfg.train, 0))
+        self.train_set, self.val_set = _datasets(cfg)
+        if not 0 <= cfg.train.snapshot_index < len(self.val_set):
+            raise ValueError(f"train.snapshot_index = {cfg.train.snapshot_index}: the validation "
+                             f"split has {len(self.val_set)} samples")
+        self.batch_size = cfg.batch_size
+        self.steps = steps_per_epoch(cfg.train, len(self.train_set), self.batch_size, ctx.world_size)
+        self.due_snapshots = set(snapshot_epochs(cfg.train)) if self.module.photometric else set()
+        self.start_epoch, self.step = 0, 0
+        self.best: dict[str, Any] = {}
+        self.initial_val: dict[str, float] = {}
+        self.last_val: dict[str, float] = {}
+        self.samples_seen, self.train_seconds = 0, 0.0
+
+    def _load(self, checkpoint: Mapping[str, Any]) -> None:
+        """The state of a checkpoint (all but the random state, restored last)."""
+        for name, net in self.module.nets.items():
+            if name not in checkpoint:
+                raise ValueError(f"{self.paths['last']}: no {name!r} weights in the checkpoint")
+            net.load_state_dict(checkpoint[name])
+        self.optimizer.load_state_dict(checkpoint["optimizer"])
+        self.start_epoch, self.step = int(checkpoint["epoch"]), int(checkpoint["step"])
+        self.best = dict(checkpoint.get("best") or {})
+        self.initial_val = dict(checkpoint.get("initial_val") or {})
+        self.last_val = dict(checkpoint.get("val") or {})
+        if int(checkpoint.get("world_size", 1)) != self.ctx.world_size:
+            self._say(f"resuming a run of {checkpoint.get('world_size')} ranks on "
+                      f"{self.ctx.world_size}: the data order differs from an uninterrupted run")
+        self._say(f"resuming after epoch {self.start_epoch} (step {self.step}) from {self.paths['last']}")
+
+    def _connect(self, resuming: bool) -> None:
+        """DDP wrapping, the logger (rank 0), the validation loader and the snapshot sample."""
+        cfg, ctx = self.cfg, self.ctx
+        self.network: torch.nn.Module = self.module
+        if ctx.distributed:
+            # find_unused_parameters: heads unused with num_scales < 4; it also finds the loss
+            # inside the dataclass the forward returns (static_graph would not)
+            self.network = torch.nn.parallel.DistributedDataParallel(
+                self.module, device_ids=[ctx.device.index] if ctx.device.type == "cuda" else None,
+                find_unused_parameters=True)
+        if ctx.is_main:
+            self.log = RunLogger(self.paths["dvclive"], resume_step=self.step if resuming else None)
+        subset = validation_indices(len(self.val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
+        self.val_loader = DataLoader(Subset(self.val_set, subset), batch_size=self.batch_size,
+                                     shuffle=False, num_workers=cfg.data.num_workers,
+                                     collate_fn=collate, worker_init_fn=_worker_init())
+        self.snapshot_batch = to_device(collate([self.val_set[cfg.train.snapshot_index]]), ctx.device)
+        outlier = "outlier" in cfg.method.masks and cfg.train.outlier_warmup_steps > 0
+        if outlier and self.step < cfg.train.outlier_warmup_steps:
+            self._say(f"outlier masking is off for the first {cfg.train.outlier_warmup_steps} "
+                      "steps (warm-up)")
+
+    def _validate(self) -> dict[str, float]:
+        cfg = self.cfg
+        return validate(self.module, self.val_loader, self.ctx.device,
+                        median_scaling=cfg.method.supervision == "mono",
+                        min_depth=cfg.evaluate.min_depth, max_depth=cfg.evaluate.max_depth,
+                        total=len(self.val_loader), progress=self.ctx.is_main)
+
+    def _snapshot(self, epoch: int) -> None:
+        if epoch in self.due_snapshots:
+            data = photometric_snapshot(self.module, self.snapshot_batch, self.cfg.method.outlier_lower,
+                                        self.cfg.method.outlier_upper)
+            save_snapshot(self.paths["run"], epoch, self.step, self.cfg.train.snapshot_index, data)
+
+    def _before_training(self) -> None:
+        """Step 0: validation (the start of the curves) and the first snapshot, on rank 0."""
+        if self.ctx.is_main:
+            self.initial_val = self._validate()
+            self.log.log(0, {f"val/{k}": v for k, v in self.initial_val.items()})
+            self._say("step 0 validation: " + _fmt(self.initial_val))
+            self._snapshot(0)
+        self.ctx.barrier()
+
+    def _train_epoch(self, epoch: int, lr: float) -> None:
+        """One epoch of optimisation steps on this rank's share of the (seed, epoch) order."""
+        cfg, ctx = self.cfg, self.ctx
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        indices = epoch_indices(len(self.train_set), cfg.train.seed, epoch, ctx.rank,
+                                ctx.world_size, self.steps * self.batch_size)
+        loader = DataLoader(
+            self.train_set, batch_size=self.batch_size, sampler=IndexSampler(indices),
+            drop_last=True, num_workers=cfg.data.num_workers, collate_fn=collate,
+            generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed, epoch,
+                                                                 ctx.rank)),
+            pin_memory=ctx.device.type == "cuda", worker_init_fn=_worker_init())
+        outlier_used = "outlier" in cfg.method.masks
+        warmup = cfg.train.outlier_warmup_steps
+        self.network.train()
+        window = _Window()
+        bar = tqdm(loader, total=self.steps, desc=f"epoch {epoch + 1}/{cfg.train.epochs}",
+                   disable=not ctx.is_main, leave=False)
+        tick = time.perf_counter()
+        for batch in bar:
+            outlier_enabled = self.step >= warmup
+            if outlier_used and warmup > 0 and self.step == warmup:
+                self._say(f"outlier masking switches on at step {self.step + 1}")
+            batch = to_device(batch, ctx.device)
+            output = self.network(batch, outlier_enabled=outlier_enabled)
+            culprit = first_non_finite(output.loss, output.terms)
+            if not ctx.all_true(culprit is None):
+                name, value = culprit if culprit else ("(on another rank)", float("nan"))
+                last = str(self.paths["last"]) if self.paths["last"].is_file() else None
+                raise NonFiniteLossError(self.step + 1, name, value, last)
+            self.optimizer.zero_grad(set_to_none=True)
+            output.loss.backward()
+            self.optimizer.step()
+            self.step += 1
+            now = time.perf_counter()
+            samples = batch["color_aug"].shape[0] * ctx.world_size
+            window.add(output, samples, now - tick)
+            self.samples_seen += samples
+            self.train_seconds += now - tick
+            if self.step % cfg.train.log_every == 0 or window.steps == self.steps:
+                values = window.means()
+                values.update({"train/lr": lr, "train/epoch": epoch + 1,
+                               "train/outlier_enabled": float(outlier_enabled and outlier_used),
+                               "train/peak_memory_mb": _peak_memory_mb(ctx.device)})
+                self.log.log(self.step, values)
+                bar.set_postfix(loss=f"{values['train/loss']:.4f}",
+                                sps=f"{values['train/samples_per_second']:.1f}")
+                window.reset_rate()
+            tick = time.perf_counter()
+        bar.close()
+
+    def _end_epoch(self, epoch: int, lr: float) -> None:
+        """Rank 0: validation, model selection, the snapshot if due, the checkpoints."""
+        cfg = self.cfg
+        if self.ctx.is_main:
+            self.last_val = self._validate()
+            self.log.log(self.step, {f"val/{k}": v for k, v in self.last_val.items()})
+            metric = "abs_rel" if "abs_rel" in self.last_val else "loss"
+            value = float(self.last_val.get(metric, float("nan")))
+            improved = not self.best or value < self.best["value"]
+            if improved:
+                self.best = {"metric": metric, "value": value, "epoch": epoch + 1,
+                             "val": dict(self.last_val)}
+            self._snapshot(epoch + 1)
+            self._say(f"epoch {epoch + 1}/{cfg.train.epochs} (step {self.step}): "
+                      + _fmt(self.last_val) + (" (best)" if improved else ""))
+            checkpoint = run_state.make_checkpoint(
+                epoch=epoch + 1, step=self.step, nets=self.module.nets, optimizer=self.optimizer,
+                scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
+                           "milestones": list(cfg.train.lr_milestones),
+                           "gamma": cfg.train.lr_gamma, "epoch": epoch + 1, "lr": lr},
+                cfg=cfg, val=self.last_val, best=self.best, world_size=self.ctx.world_size)
+            checkpoint["initial_val"] = dict(self.initial_val)
+            atomic_write_bytes(self.paths["last"], _serialise(checkpoint))
+            if improved:
+                _copy_atomically(self.paths["last"], self.paths["best"])
+        self.ctx.barrier()
+
+    def _finish(self, resumed_from: int | None) -> RunResult:
+        """Check the replicas agree, write ``done.json`` (rank 0), return the result."""
+        in_sync = self.ctx.same_on_all_ranks(self.parameters)
         if not in_sync:
             raise RuntimeError("the DDP replicas' weights differ after training")
+        cfg, best = self.cfg, self.best
         result = RunResult(
             run_dir=str(self.paths["run"]), profile=cfg.profile, variant=cfg.variant,
-            epochs=cfg.train.epochs, steps=step, world_size=ctx.world_size,
+            epochs=cfg.train.epochs, steps=self.step, world_size=self.ctx.world_size,
             selection_metric=str(best.get("metric", "abs_rel")), best_epoch=best.get("epoch"),
-            best_val=dict(best.get("val") or {}), initial_val=initial_val, final_val=last_val,
-            samples_per_second=samples_seen / train_seconds if train_seconds else float("nan"),
-            peak_memory_mb=_peak_memory_mb(ctx.device),
-            seconds=time.perf_counter() - self.started,
-            resumed_from_epoch=start_epoch if checkpoint is not None else None,
+            best_val=dict(best.get("val") or {}), initial_val=self.initial_val,
+            final_val=self.last_val,
+            samples_per_second=(self.samples_seen / self.train_seconds if self.train_seconds
+                                else float("nan")),
+            peak_memory_mb=_peak_memory_mb(self.ctx.device),
+            seconds=time.perf_counter() - self.started, resumed_from_epoch=resumed_from,
             replicas_in_sync=in_sync)
-        if ctx.is_main:
+        if self.ctx.is_main:
             atomic_write_json(self.paths["done"], {**result.to_json(), "config": to_dict(cfg)})
             self._say(f"done in {result.seconds:.1f} s: best epoch {result.best_epoch} "
                       f"({result.selection_metric} {best.get('value', float('nan')):.4f})")
-        ctx.barrier()
+        self.ctx.barrier()
         return result
 
 
