@@ -203,12 +203,6 @@ class CityscapesSource(FrameSource):
         self.lines = [parse_cityscapes_line(line) for line in lines]
         self._sizes: dict[tuple[str, str], tuple[int, int]] = {}
 
-    def __len__(self) -> int:
-        return len(self.lines)
-
-    def line(self, index: int) -> SplitLine:
-        return self.lines[index].line
-
     def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
         s = self.lines[index]
         folder, suffix = _SUFFIX["right" if partner else "left"]

@@ -235,12 +235,6 @@ class KittiRawSource(FrameSource):
         self._listing = DirectoryListing()
         self._ext: dict[str, str] = {}
 
-    def __len__(self) -> int:
-        return len(self.lines)
-
-    def line(self, index: int) -> SplitLine:
-        return self.lines[index].line
-
     def _ext_for(self, folder: str) -> str:
         ext = self._ext.get(folder)
         if ext is None:

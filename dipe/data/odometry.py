@@ -127,12 +127,6 @@ class OdometrySource(FrameSource):
         self._ext: dict[str, str] = {}
         self._sizes: dict[tuple[int, int], tuple[int, int]] = {}
 
-    def __len__(self) -> int:
-        return len(self.lines)
-
-    def line(self, index: int) -> SplitLine:
-        return self.lines[index].line
-
     def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
         s = self.lines[index]
         cam = 5 - s.cam if partner else s.cam

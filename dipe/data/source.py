@@ -58,12 +58,14 @@ class FrameSource(ABC):
     dataset: str = ""
     crop_bottom_quarter: bool = False  # Cityscapes drops the bottom quarter of every image
 
-    @abstractmethod
-    def __len__(self) -> int: ...
+    lines: list  # parsed split lines, one per sample, each with a ``.line`` (SplitLine)
 
-    @abstractmethod
+    def __len__(self) -> int:
+        return len(self.lines)
+
     def line(self, index: int) -> SplitLine:
         """The split line of sample ``index`` (for messages)."""
+        return self.lines[index].line
 
     @abstractmethod
     def frame_location(self, index: int, offset: int = 0, partner: bool = False) -> tuple[str, str]:
