@@ -9,6 +9,14 @@ steps and the validation abs rel before training (step 0) and at the end.
 Needs the profile's world (``python -m dipe synth --profile mini``). Samples per second count
 training steps only (validation and checkpoints excluded); peak memory is the process's peak
 resident set on the CPU, or the peak allocated CUDA memory on a GPU.
+
+Note (2-core CPU, no other load): a ``mini`` run is 4 epochs x 60 steps = 240 steps of batch 8
+(1,920 samples, about 0.9 s a step, 9 samples/s, 1.6 GB peak, under 4 minutes with validation).
+That is enough to learn, not to converge: DiPE's median-scaled validation abs rel went from
+0.521 at step 0 (an untrained network's almost constant depth) to 0.428 at step 240, with its
+curve 0.517 / 0.497 / 0.448 / 0.428 after the four epochs (the outlier mask switches on at step
+100, the learning rate drops after epoch 3); DiPE without the outlier mask reached 0.470. Single
+seed: differences between variants of this size are within what another seed may change.
 """
 
 from __future__ import annotations
