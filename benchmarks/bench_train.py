@@ -15,8 +15,8 @@ Note (2-core CPU, no other load): a ``mini`` run is 4 epochs x 60 steps = 240 st
 That is enough to learn, not to converge: DiPE's median-scaled validation abs rel went from
 0.521 at step 0 (an untrained network's almost constant depth) to 0.428 at step 240, with its
 curve 0.517 / 0.497 / 0.448 / 0.428 after the four epochs (the outlier mask switches on at step
-100, the learning rate drops after epoch 3); DiPE without the outlier mask reached 0.470. Single
-seed: differences between variants of this size are within what another seed may change.
+100, the learning rate drops after epoch 3); DiPE without the outlier mask reached 0.470. One
+seed each; how much another seed moves these numbers was not measured.
 """
 
 from __future__ import annotations
