@@ -17,6 +17,8 @@ stages:
       - profiles.${profile}.data
       - profiles.${profile}.synthetic
     outs:
+      - data/prepared/${profile}.json:  # not in git: a fresh clone's `dvc repro` prepares the data
+          cache: false
       - results/notebooks/01_data_prep.ipynb:
           cache: false
       - results/figures/data_contact_sheet.png:

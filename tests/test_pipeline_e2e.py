@@ -53,6 +53,8 @@ def test_dvc_repro_smoke_profile(smoke_repo):
     assert summary["datasets"]["kitti_eigen_zhou/train"] > 0
     assert summary["eigen_test_motion_patterns"]["dynamic"]["pixels"] > 0
     assert (smoke_repo / "results/figures/data_contact_sheet.png").stat().st_size > 10_000
+    stamp = json.loads((smoke_repo / "data/prepared/smoke.json").read_text())
+    assert stamp["datasets"] == summary["datasets"] and stamp["world"]
     executed = json.loads((smoke_repo / "results/notebooks/01_data_prep.ipynb").read_text())
     assert any(cell.get("outputs") for cell in executed["cells"] if cell["cell_type"] == "code")
     # a second repro has nothing to do

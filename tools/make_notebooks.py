@@ -87,8 +87,11 @@ from dipe.io import atomic_write_json
 from dipe.data.checks import motion_pattern_shares
 shares = motion_pattern_shares(cfg)
 print(json.dumps(shares, indent=1))
-atomic_write_json(RESULTS / "metrics" / "data" / f"{cfg.profile}.json",
-                  {"profile": cfg.profile, "datasets": summary, "eigen_test_motion_patterns": shares})'''),
+record = {"profile": cfg.profile, "datasets": summary, "eigen_test_motion_patterns": shares}
+atomic_write_json(RESULTS / "metrics" / "data" / f"{cfg.profile}.json", record)
+# the stamp later stages depend on: absent in a fresh clone, so `dvc repro` prepares the data
+atomic_write_json(ROOT / "data" / "prepared" / f"{cfg.profile}.json",
+                  dict(record, world=manifest and manifest["settings_hash"]))'''),
     ]
     return nb
 
