@@ -20,6 +20,8 @@ import cv2
 import numpy as np
 import torch
 
+from dipe.data.images import nearest_depth_per_pixel
+
 cv2.setNumThreads(0)
 
 __all__ = ["JitterParams", "sample_jitter", "apply_jitter", "flip_intrinsics", "build_pyramid",
@@ -121,11 +123,4 @@ def resize_sparse_depth(depth: np.ndarray, height: int, width: int) -> np.ndarra
     values = depth[rows, cols]
     r = np.minimum(((rows + 0.5) * (height / h0)).astype(np.int64), height - 1)
     c = np.minimum(((cols + 0.5) * (width / w0)).astype(np.int64), width - 1)
-    flat = r * width + c
-    order = np.lexsort((values, flat))
-    flat, values = flat[order], values[order]
-    first = np.ones(flat.size, bool)
-    first[1:] = flat[1:] != flat[:-1]
-    out = np.zeros(height * width, np.float32)
-    out[flat[first]] = values[first]
-    return out.reshape(height, width)
+    return nearest_depth_per_pixel(r, c, values, height, width)

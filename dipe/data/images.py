@@ -173,3 +173,17 @@ def prepare_image(image: np.ndarray, height: int, width: int) -> torch.Tensor:
     resized = resize_image(image, height, width)
     tensor = torch.from_numpy(np.ascontiguousarray(resized.transpose(2, 0, 1)))
     return tensor.unsqueeze(0).float().div_(255.0)
+
+
+def nearest_depth_per_pixel(rows: np.ndarray, cols: np.ndarray, depth: np.ndarray,
+                            height: int, width: int) -> np.ndarray:
+    """Scatter depths (N,) at integer pixels (rows, cols) (N,) into a (height,width) float32 map
+    (0 = none), keeping the nearest (smallest) depth where several land on one pixel."""
+    flat = rows.astype(np.int64) * width + cols.astype(np.int64)
+    order = np.lexsort((depth, flat))  # by pixel, nearest first
+    flat, depth = flat[order], depth[order]
+    first = np.ones(flat.size, bool)
+    first[1:] = flat[1:] != flat[:-1]
+    out = np.zeros(height * width, np.float32)
+    out[flat[first]] = depth[first]
+    return out.reshape(height, width)

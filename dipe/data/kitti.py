@@ -29,6 +29,7 @@ import numpy as np
 
 from dipe.data.calib import Camera, calib_array, camera_centre_x, read_calib_file
 from dipe.data.errors import DataError
+from dipe.data.images import nearest_depth_per_pixel
 from dipe.data.source import DirectoryListing, FrameSource
 from dipe.data.splits import SplitLine
 
@@ -145,15 +146,7 @@ def project_velodyne(points: np.ndarray, velo_to_image: np.ndarray, shape: tuple
         u, v = u - 1, v - 1
     depth = xyz[:, 0] if velodyne_depth else z
     inside = (u >= 0) & (v >= 0) & (u < width) & (v < height) & (depth > 0)
-    u, v, depth = u[inside].astype(np.int64), v[inside].astype(np.int64), depth[inside]
-    flat = v * width + u
-    order = np.lexsort((depth, flat))  # by pixel, nearest first
-    flat, depth = flat[order], depth[order]
-    first = np.ones(flat.size, bool)
-    first[1:] = flat[1:] != flat[:-1]
-    out = np.zeros(height * width, np.float32)
-    out[flat[first]] = depth[first]
-    return out.reshape(height, width)
+    return nearest_depth_per_pixel(v[inside], u[inside], depth[inside], height, width)
 
 
 def depth_from_velodyne(calib_dir: str | Path, velo_path: str | Path, cam: int = 2,
