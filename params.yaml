@@ -9,6 +9,13 @@ profiles:
     data:
       root: data/synthetic/smoke
       synthetic: true
+      # `dataset: folder` (variant own_folder): the stand-in phone video that
+      # `python -m dipe data video-from-world --profile smoke` writes (README, "Your own data")
+      folder:
+        sequences: [data/own/smoke/standin.mp4]
+        intrinsics: data/own/smoke/standin_intrinsics.yaml
+        stride: 1
+        cache: data/own/smoke/cache
     synthetic:
       seed: 0
       kitti: {width: 256, height: 80, dates: 1, train_drives: 2, val_drives: 1, test_drives: 1,
@@ -150,6 +157,8 @@ variants:
   cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2],
                          masks: [principled, auto, min_reprojection], label: "DiPE w/o outlier masking"}
   cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], label: DiPE}
+  # Your own camera: a folder of frames or a video (profiles.<p>.data.folder; README, "Your own data")
+  own_folder:           {dataset: folder, label: "DiPE on your own frames"}
 
 paths:
   runs: runs

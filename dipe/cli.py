@@ -21,6 +21,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("dipe.train_cli", "train a variant from params.yaml"),
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
+    "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
 }
 
 

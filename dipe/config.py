@@ -40,6 +40,7 @@ from dipe.errors import DipeInputError
 __all__ = [
     "ConfigError",
     "DataConfig",
+    "FolderDataConfig",
     "SyntheticConfig",
     "TrainConfig",
     "EvaluateConfig",
@@ -80,13 +81,32 @@ MASK_NAMES = ("principled", "auto", "min_reprojection", "outlier", "identity_aut
 reprojection with a 1e-5 random tie-breaker inside the per-pixel minimum); ``auto`` is the paper's
 Eq. 9, per source map."""
 
-DATASETS = ("kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes")
+DATASETS = ("kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes", "folder")
 
 
 # --------------------------------------------------------------------------------------------
 # Data: where each dataset lives. Relative paths are relative to ``root``; ``root`` itself is
 # relative to the repository (the folder holding params.yaml) unless absolute.
 # --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FolderDataConfig:
+    """``method.dataset: folder``: your own camera (dipe.data.folder). Paths are relative to the
+    folder holding params.yaml unless absolute."""
+
+    # folders of consecutive frames (sorted by name), or video files (frames extracted once
+    # into `cache`); each is one sequence
+    sequences: list[str] = _f([])
+    # YAML: fx, fy, cx, cy in pixels with width, height (the image size they are for), or
+    # normalised values (divided by the width / height) with `normalised: true`
+    intrinsics: str = ""
+    stride: int = _f(1, **_range(1))  # keep every stride-th frame (bring video near 10 Hz)
+    val_fraction: float = _f(0.1, **_range(0, 1, lo_open=True, hi_open=True))  # last part of each sequence
+    # median over consecutive pairs of the mean absolute grey-level difference (0-255) below
+    # which the camera is taken not to move; 0 disables the check
+    min_motion: float = _f(1.0, **_range(0))
+    cache: str = "data/folder_cache"  # extracted video frames and the generated split lists
+
+
 @dataclass(frozen=True)
 class DataConfig:
     root: str = "data/synthetic/mini"
@@ -99,6 +119,7 @@ class DataConfig:
     motion_labels: str = "motion_labels"  # eigen/<index:03d>.png, the paper's encoding
     image_ext: Literal[".png", ".jpg"] = ".png"
     num_workers: int = _f(0, **_range(0))
+    folder: FolderDataConfig = field(default_factory=FolderDataConfig)
 
     def path(self, name: str, base: str | Path | None = None) -> Path:
         """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""
@@ -258,7 +279,7 @@ class MethodConfig:
     frames: list[int] = _f([0, -1, 1])
     pose_input: Literal["pairs", "all"] = "pairs"
     supervision: Literal["mono", "stereo", "depth"] = "mono"
-    dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes"] = (
+    dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes", "folder"] = (
         "kitti_eigen_zhou"
     )
     intrinsics: Literal["calibrated", "averaged"] = "calibrated"
@@ -292,6 +313,8 @@ class MethodConfig:
                 f"{where}.frames = {self.frames}: monocular training needs the target 0 and at "
                 "least one source frame"
             )
+        if self.dataset == "folder" and self.intrinsics == "averaged":
+            raise ConfigError(f"{where}: dataset 'folder' has one camera; use intrinsics: calibrated")
         if self.min_depth >= self.max_depth:
             raise ConfigError(
                 f"{where}.min_depth = {self.min_depth} must be below max_depth = {self.max_depth}"

@@ -4,6 +4,7 @@
     python -m dipe data splits --from-cityscapes     (build the Cityscapes lists from the folder)
     python -m dipe data export-gt                    (<splits>/eigen/gt_depths.npz)
     python -m dipe data check [--split train ...]    (every sample's files exist; counts)
+    python -m dipe data video-from-world [--drive N]  (a stand-in phone video + intrinsics YAML)
 """
 
 from __future__ import annotations
@@ -39,6 +40,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(check)
     check.add_argument("--split", action="append", default=None, choices=("train", "val", "test"))
 
+    video = sub.add_parser("video-from-world", help="write one drive of the world as a video + "
+                           "intrinsics YAML (the stand-in for your own video, dataset: folder)")
+    add_common(video, variant=False)
+    video.add_argument("--drive", type=int, default=0, help="which drive, in sorted order (default: 0)")
+    video.add_argument("--fps", type=float, default=10.0, help="frame rate (default: %(default)s)")
+    video.add_argument("--out", default=None, help="the video (default: data.folder.sequences[0])")
+    video.add_argument("--intrinsics", default=None, help="the YAML (default: data.folder.intrinsics)")
+
 
 def main(args: argparse.Namespace) -> int:
     from dipe.data.errors import DataError
@@ -72,6 +81,20 @@ def _run(args: argparse.Namespace) -> int:
         from dipe.data.eval import export_eigen_gt
 
         print(export_eigen_gt(cfg))
+        return 0
+    if args.data_command == "video-from-world":
+        from pathlib import Path
+
+        from dipe.data.folder import video_from_world
+
+        out = args.out or (cfg.data.folder.sequences[:1] or [None])[0]
+        intrinsics = args.intrinsics or cfg.data.folder.intrinsics
+        if not out or not intrinsics:
+            raise DataError("give --out and --intrinsics (or set data.folder.sequences and "
+                            "data.folder.intrinsics in params.yaml)")
+        base = Path(cfg.base_dir)
+        video, yaml_path, count = video_from_world(cfg, base / out, base / intrinsics, args.drive, args.fps)
+        print(f"{video}: {count} frames; {yaml_path}")
         return 0
     from dipe.data.datasets import build_dataset
 

@@ -205,6 +205,10 @@ def _split_lines(cfg: Any, dataset: str, split: str) -> list:
 def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSource:
     """The FrameSource of ``split`` of ``cfg.method.dataset`` (or ``dataset``)."""
     dataset = dataset or cfg.method.dataset
+    if dataset == "folder":  # your own frames: dipe.data.folder generates its split lists
+        from dipe.data.folder import build_folder_source
+
+        return build_folder_source(cfg, split)
     if dataset not in DATASET_ROOTS:
         raise DataError(f"unknown dataset {dataset!r}; known: {', '.join(DATASET_ROOTS)}")
     root = _require_folder(cfg, DATASET_ROOTS[dataset])

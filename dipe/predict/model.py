@@ -1,0 +1,161 @@
+"""Loading a depth network for prediction from any checkpoint this project or the authors wrote.
+
+``load_predictor(path)`` accepts
+
+- this project's checkpoint file (``runs/<profile>/<variant>/checkpoints/last.pt`` or ``best.pt``),
+  or a run folder / its ``checkpoints/`` folder (``last.pt`` is used): the networks are rebuilt
+  from the ``config.method`` stored in the checkpoint, at the ``config.train`` resolution;
+- a folder in the authors' released (Monodepth2) layout, ``encoder.pth`` + ``depth.pth``
+  (``dipe.nets.load_authors_checkpoint``), at the resolution stored in ``encoder.pth``.
+
+Scale: stereo- and depth-supervised networks predict metric depth; a monocular one only relative
+depth (an unknown scale per video). The authors' stereo models were trained with a 0.1 baseline
+and predict metres after a factor of 5.4 (KITTI's 0.54 m baseline / 0.1, as their evaluation
+scales them); that factor is applied and recorded.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from dipe.errors import DipeInputError
+
+__all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "AUTHORS_STEREO_SCALE"]
+
+AUTHORS_STEREO_SCALE = 5.4  # KITTI baseline 0.54 m / the 0.1 the authors' stereo training assumes
+
+
+class CheckpointError(DipeInputError):
+    """A checkpoint path that is not a checkpoint this project can read."""
+
+
+@dataclass
+class Predictor:
+    """A depth network ready to predict: ``height`` x ``width`` its input, ``depth_factor`` what
+    its depth is multiplied by, ``scale`` "metric" or "relative", ``info`` where it came from."""
+
+    depth_net: torch.nn.Module
+    height: int
+    width: int
+    device: torch.device
+    scale: str
+    depth_factor: float = 1.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @torch.no_grad()
+    def depth(self, images: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Depth (H0,W0) float32 of each (H0,W0,3) uint8 RGB image, at the image's own size.
+
+        The image is resized to the network input as in training (``dipe.data.prepare_image``); the
+        predicted disparity (1/depth) is resized back bilinearly and inverted.
+        """
+        from dipe.data import prepare_image
+
+        out = []
+        for image in images:
+            batch = prepare_image(np.asarray(image), self.height, self.width).to(self.device)
+            depth = self.depth_net.predict_depth(batch).float()  # (1,1,h,w)
+            disp = F.interpolate(1.0 / depth, size=image.shape[:2], mode="bilinear", align_corners=False)
+            out.append((self.depth_factor / disp[0, 0]).cpu().numpy().astype(np.float32))
+        return out
+
+    def metadata(self) -> dict[str, Any]:
+        return {**self.info, "scale": self.scale, "depth_factor": self.depth_factor,
+                "network_input": {"height": self.height, "width": self.width}}
+
+
+def resolve_checkpoint(path: str | Path) -> tuple[str, Path]:
+    """("ours", file) or ("authors", folder) for a checkpoint file, run folder or authors' folder."""
+    path = Path(path)
+    if path.is_file():
+        return "ours", path
+    if path.is_dir():
+        if (path / "encoder.pth").is_file() and (path / "depth.pth").is_file():
+            return "authors", path
+        for candidate in (path / "last.pt", path / "checkpoints" / "last.pt"):
+            if candidate.is_file():
+                return "ours", candidate
+        raise CheckpointError(
+            f"{path}: no checkpoint here (looked for last.pt, checkpoints/last.pt, and the authors' "
+            "encoder.pth + depth.pth)")
+    raise CheckpointError(f"{path}: no such checkpoint file or folder")
+
+
+def _method(config: dict, path: Path) -> Any:
+    from dipe.config import MethodConfig
+
+    method = dict(config.get("method") or {})
+    names = {f.name for f in dataclasses.fields(MethodConfig)}
+    unknown = sorted(set(method) - names)
+    if unknown:
+        raise CheckpointError(f"{path}: config.method has keys this version does not know: "
+                              f"{', '.join(unknown)}")
+    return MethodConfig(**method)
+
+
+def _load_ours(path: Path, device: torch.device) -> Predictor:
+    from dipe.io import load_checkpoint
+    from dipe.nets import build_models
+
+    try:
+        ckpt = load_checkpoint(path)
+    except Exception as err:  # a truncated or foreign file
+        raise CheckpointError(f"{path}: cannot read this checkpoint: {err}") from None
+    if not isinstance(ckpt, dict) or "depth" not in ckpt or "config" not in ckpt:
+        raise CheckpointError(f"{path}: not a dipe checkpoint (needs 'depth' and 'config'); for the "
+                              "authors' layout pass the folder holding encoder.pth and depth.pth")
+    method = _method(ckpt["config"], path)
+    net = build_models(method, weights="scratch").depth
+    try:
+        net.load_state_dict(ckpt["depth"])
+    except RuntimeError as err:
+        raise CheckpointError(f"{path}: the depth weights do not fit config.method: {err}") from None
+    train = ckpt["config"].get("train") or {}
+    scale = "metric" if method.supervision in ("stereo", "depth") else "relative"
+    info = {"checkpoint": str(path), "layout": "dipe", "supervision": method.supervision,
+            "variant": ckpt["config"].get("variant"), "profile": ckpt["config"].get("profile"),
+            "epoch": int(ckpt.get("epoch", 0)), "step": int(ckpt.get("step", 0))}
+    return Predictor(net.to(device).eval(), int(train["height"]), int(train["width"]), device, scale,
+                     1.0, info)
+
+
+def _load_authors(folder: Path, device: torch.device, height: int | None, width: int | None) -> Predictor:
+    from dipe.io import load_checkpoint
+    from dipe.nets import load_authors_checkpoint
+
+    models = load_authors_checkpoint(folder)
+    stereo = bool(load_checkpoint(folder / "encoder.pth").get("use_stereo", False))
+    height = height or models.height
+    width = width or models.width
+    if not height or not width:
+        raise CheckpointError(f"{folder / 'encoder.pth'}: records no height/width; give the "
+                              "network input size (--height, --width)")
+    info = {"checkpoint": str(folder), "layout": "authors (Monodepth2)",
+            "supervision": "stereo" if stereo else "mono"}
+    return Predictor(models.depth.to(device).eval(), int(height), int(width), device,
+                     "metric" if stereo else "relative", AUTHORS_STEREO_SCALE if stereo else 1.0, info)
+
+
+def load_predictor(path: str | Path, device: str | torch.device | None = None,
+                   height: int | None = None, width: int | None = None) -> Predictor:
+    """A :class:`Predictor` from a checkpoint (see the module docstring). ``height``/``width``
+    override the network input size (a multiple of 32) of the authors' layout only."""
+    device = torch.device(device) if device is not None else torch.device(
+        "cuda" if torch.cuda.is_available() else "cpu")
+    for value, name in ((height, "height"), (width, "width")):
+        if value is not None and (value < 32 or value % 32):
+            raise DipeInputError(f"{name} = {value}: the network input size must be a multiple of 32")
+    layout, resolved = resolve_checkpoint(path)
+    if layout == "authors":
+        return _load_authors(resolved, device, height, width)
+    if height or width:
+        raise DipeInputError(f"{resolved}: a dipe checkpoint predicts at its training size; "
+                             "--height/--width are for the authors' layout")
+    return _load_ours(resolved, device)
