@@ -117,14 +117,14 @@ def read_intrinsics(path: str | Path) -> FolderIntrinsics:
         K = np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
     else:
         if "width" not in values or "height" not in values:
-            hint = (" (they look normalised: add `normalised: true`)" if max(fx, fy, cx, cy) <= 1.5
+            hint = (" (they look normalised: add `normalised: true`)" if max(cx, cy) <= 1.5
                     else "")
             raise DataError(f"{path}: pixel intrinsics need the image size they are for: add "
                             f"width and height{hint}")
         width, height = (_number(values, k, path) for k in ("width", "height"))
         if width != int(width) or height != int(height) or width < 1 or height < 1:
             raise DataError(f"{path}: width, height = {width:g}, {height:g}: not a positive image size")
-        if max(fx, fy, cx, cy) <= 1.5:
+        if max(cx, cy) <= 1.5:  # a principal point in pixels is far above 1
             raise DataError(
                 f"{path}: fx={fx:g}, fy={fy:g}, cx={cx:g}, cy={cy:g} look normalised, not pixels of a "
                 f"{int(width)}x{int(height)} image; add `normalised: true` and remove width, height")
@@ -294,13 +294,13 @@ def check_sequence(frames: Sequence[Path], name: str, intrinsics: FolderIntrinsi
 def folder_split_lines(lengths: Sequence[int], offsets: Sequence[int], val_fraction: float
                        ) -> dict[str, list[str]]:
     """``{"train": [...], "val": [...]}`` of ``"<sequence> <position>"`` lines: the positions of
-    each sequence whose neighbours ``offsets`` exist, the last ``val_fraction`` (at least one
-    when there are two or more samples) for validation."""
+    each sequence whose neighbours ``offsets`` exist, the last ``val_fraction`` of them (rounded
+    half up; at least one and not all when there are two or more) for validation."""
     lo, hi = -min(offsets), max(offsets)
     out: dict[str, list[str]] = {"train": [], "val": []}
     for seq, length in enumerate(lengths):
         positions = list(range(lo, length - hi))
-        n_val = int(round(val_fraction * len(positions)))
+        n_val = int(np.floor(val_fraction * len(positions) + 0.5))  # rounded half up
         if len(positions) >= 2:
             n_val = min(max(n_val, 1), len(positions) - 1)
         else:
