@@ -208,3 +208,27 @@ def test_own_folder_trains_on_a_video(tmp_path):
     assert json.loads((run / "done.json").read_text())["steps"] == 2
     ckpt = load_checkpoint(run / "checkpoints" / "last.pt")
     assert ckpt["config"]["method"]["dataset"] == "folder" and np.isfinite(ckpt["val"]["loss"])
+
+
+@pytest.mark.slow
+def test_video_from_world_writes_a_drive_and_its_camera(tmp_path):
+    import subprocess
+    import sys
+
+    from dipe.cli import main as cli_main
+    from dipe.data.kitti import load_kitti_calibration
+
+    subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile", "smoke",
+                    "--quiet"], cwd=REPO, check=True, stdout=subprocess.DEVNULL)
+    cfg = load_config("dipe", "smoke", params_path=PARAMS)
+    drive = sorted(cfg.data_path("kitti_raw").glob("*/*_sync"))[1]
+    assert cli_main(["data", "video-from-world", "--params", str(PARAMS), "--profile", "smoke",
+                     "--drive", "1", "--out", str(tmp_path / "v.mp4"), "--intrinsics", str(tmp_path / "k.yaml")]) == 0
+    capture = cv2.VideoCapture(str(tmp_path / "v.mp4"))
+    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == len(list((drive / "image_02" / "data").iterdir()))
+    camera = load_kitti_calibration(drive.parent).camera(2)
+    intr = read_intrinsics(tmp_path / "k.yaml")
+    np.testing.assert_allclose(intr.camera(camera.size).K, camera.K, rtol=1e-6)
+    with pytest.raises(DataError, match="--drive 99"):
+        from dipe.data.folder import video_from_world
+        video_from_world(cfg, tmp_path / "x.mp4", tmp_path / "x.yaml", drive=99)

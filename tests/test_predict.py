@@ -179,3 +179,19 @@ def test_colour_map_is_normalised_at_the_percentile():
     np.testing.assert_array_equal(colour[0, 95], colour[0, 100])  # saturated above 1.95
     np.testing.assert_array_equal(colour[0, 100], np.round(np.array(magma(1.0)[:3]) * 255))
     np.testing.assert_array_equal(colour[0, 50], np.round(np.array(magma(0.5 / 0.95)[:3]) * 255))
+
+
+def test_the_figure_shows_evenly_spread_frames(tmp_path):
+    from dipe.cli import main as cli_main
+    from dipe.predict.figure import _pick
+
+    assert _pick(3, 12) == [0, 6, 11] and _pick(3, 2) == [0, 1]
+    path, _ = saved_model(tmp_path)
+    rng = np.random.default_rng(4)
+    video = write_video([rng.integers(0, 256, (48, 96, 3), dtype=np.uint8) for _ in range(4)],
+                        tmp_path / "v.mp4")
+    figure = tmp_path / "fig.png"
+    assert cli_main(["predict", "--checkpoint", str(path), str(video), "--out", str(tmp_path / "out"),
+                     "--device", "cpu", "--quiet", "--figure", str(figure), "--figure-frames", "2"]) == 0
+    image = cv2.imread(str(figure))
+    assert image is not None and image.shape[1] > image.shape[0]  # two rows of frame | disparity

@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--width", type=int, default=None, help="network input width (authors' layout only)")
     parser.add_argument("--no-video", action="store_true", help="no side-by-side video for video inputs")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--figure", default=None, metavar="PNG",
+                        help="also draw a figure of a few evenly spread frames and their disparity")
+    parser.add_argument("--figure-frames", type=int, default=3, help="frames in --figure (default: %(default)s)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -41,4 +44,13 @@ def main(args: argparse.Namespace) -> int:
                                 cmap=args.cmap, progress=not args.quiet, side_by_side=not args.no_video)
     print(f"{summary.message()}; {predictor.scale} depth; {args.out}/predict.json",
           file=sys.stderr if summary.failed else sys.stdout)
+    if args.figure:
+        from dipe.predict.figure import prediction_figure
+
+        readable = [p for p in args.inputs if p not in {f for f, _ in summary.failed}]
+        info = predictor.metadata()
+        title = (f"{info.get('variant') or info['checkpoint']}: {info.get('step', '?')} training steps, "
+                 f"{predictor.scale} depth")
+        print(prediction_figure(predictor, readable, args.figure, args.figure_frames, args.percentile,
+                                args.cmap, title))
     return 1 if summary.failed else 0
