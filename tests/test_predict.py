@@ -195,3 +195,22 @@ def test_the_figure_shows_evenly_spread_frames(tmp_path):
                      "--device", "cpu", "--quiet", "--figure", str(figure), "--figure-frames", "2"]) == 0
     image = cv2.imread(str(figure))
     assert image is not None and image.shape[1] > image.shape[0]  # two rows of frame | disparity
+
+
+def test_predict_with_out_returns_the_written_depths_in_input_order(tmp_path):
+    import dipe.predict
+
+    path, _ = saved_model(tmp_path)
+    rng = np.random.default_rng(5)
+    video = write_video([rng.integers(0, 256, (40, 80, 3), dtype=np.uint8) for _ in range(3)], tmp_path / "v.mp4")
+    image = tmp_path / "z.png"
+    cv2.imwrite(str(image), rng.integers(0, 256, (30, 60, 3), dtype=np.uint8))
+    depths = dipe.predict([video, image], path, out=tmp_path / "out", device="cpu")
+    assert [d.shape for d in depths] == [(40, 80)] * 3 + [(30, 60)]  # the video first, as given
+    np.testing.assert_array_equal(depths[1], np.load(tmp_path / "out" / "v" / "000001_depth.npy"))
+    np.testing.assert_array_equal(depths[3], np.load(tmp_path / "out" / "z_depth.npy"))
+    (tmp_path / "photos").mkdir()
+    cv2.imwrite(str(tmp_path / "photos" / "a.png"), rng.integers(0, 256, (30, 60, 3), dtype=np.uint8))
+    (tmp_path / "photos" / "readme.txt").write_text("x")
+    with pytest.warns(UserWarning, match="ignored 1 file.*readme.txt"):
+        assert len(dipe.predict(tmp_path / "photos", path, device="cpu")) == 1

@@ -386,7 +386,7 @@ def build_folder_source(cfg: Any, split: str, progress: bool = True) -> FolderSo
         path = _resolve(cfg, sequence)
         kept = sequence_frames(path, cache, folder.stride, progress)
         sizes.append(check_sequence(kept, str(path), intrinsics, folder.stride, folder.min_motion,
-                                    min_frames))
+                                    min_frames, progress and len(kept) > 200))
         frames.append(kept)
     lines = folder_split_lines([len(f) for f in frames], offsets, folder.val_fraction)
     listing = "".join(f"{i} {_resolve(cfg, s)}\n" for i, s in enumerate(folder.sequences))

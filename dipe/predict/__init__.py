@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import sys
 import types
+import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -34,30 +35,36 @@ def predict(inputs: Any, checkpoint: str | Path | Predictor, out: str | Path | N
     list of those. ``checkpoint``: a path ``load_predictor`` accepts, or a loaded Predictor.
 
     Returns one (H0,W0) float32 depth per image / video frame, in order. An unreadable or missing
-    input raises a DataError naming it. With ``out``, the files are written as well (see
+    input raises a DataError naming it; files of a folder that are not images or videos are named in
+    a warning (in ``predict.json`` with ``out``). With ``out``, the files are written as well (see
     ``dipe.predict.run``)."""
     from dipe.data.errors import DataError
+    from dipe.errors import DipeInputError
 
     predictor = checkpoint if isinstance(checkpoint, Predictor) else load_predictor(checkpoint, device)
-    entries = inputs if isinstance(inputs, (list, tuple)) else [inputs]
+    entries = list(inputs) if isinstance(inputs, (list, tuple)) else [inputs]
+    if out is not None:
+        if any(isinstance(e, np.ndarray) for e in entries):
+            raise DipeInputError("predict: with out=..., give paths (arrays have no names to write)")
+        summary = predict_to_folder(predictor, entries, out, percentile=percentile, cmap=cmap,
+                                    progress=progress, keep=True)
+        if summary.failed:
+            raise DataError(summary.message())
+        return summary.depths
     depths: list[np.ndarray] = []
-    paths: list[str | Path] = []
     for entry in entries:
         if isinstance(entry, np.ndarray):
             depths.extend(predictor.depth([entry]))
             continue
-        items, _, missing = expand_inputs([entry])
+        items, ignored, missing = expand_inputs([entry])
         if missing:
             raise DataError(f"{missing[0][0]}: {missing[0][1]}")
-        paths.append(entry)
+        if ignored:
+            warnings.warn(f"{entry}: ignored {len(ignored)} file(s) that are not images or videos: "
+                          + ", ".join(p.name for p in ignored), stacklevel=2)
         for item in items:
             for frame in iter_frames(item):
                 depths.extend(predictor.depth([frame]))
-    if out is not None and paths:
-        summary = predict_to_folder(predictor, paths, out, percentile=percentile, cmap=cmap,
-                                    progress=progress)
-        if summary.failed:
-            raise DataError(summary.message())
     return depths
 
 

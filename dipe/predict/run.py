@@ -151,9 +151,11 @@ def _write_npy(path: Path, array: np.ndarray) -> None:
 
 @dataclass
 class PredictionSummary:
-    """What a run wrote: ``written`` inputs (name -> frames), ``failed`` (path, reason), ``ignored``."""
+    """What a run wrote: ``written`` inputs (name -> frames), ``failed`` (path, reason), ``ignored``,
+    ``depths`` the depth maps when kept."""
 
     written: dict[str, int] = field(default_factory=dict)
+    depths: list[np.ndarray] = field(default_factory=list)
     failed: list[tuple[str, str]] = field(default_factory=list)
     ignored: list[str] = field(default_factory=list)
 
@@ -180,7 +182,7 @@ def write_frame(out: Path, name: str, image: np.ndarray, depth: np.ndarray, perc
 
 
 def _predict_video(predictor: Any, item: InputItem, out: Path, percentile: float, cmap: str,
-                   progress: bool, side_by_side: bool) -> int:
+                   progress: bool, side_by_side: bool, keep: list | None = None) -> int:
     total, fps = _video_info(item.path)
     writer, tmp, count = None, out / f".{item.name}_side_by_side.tmp.mp4", 0
     final = out / f"{item.name}_side_by_side.mp4"
@@ -189,6 +191,8 @@ def _predict_video(predictor: Any, item: InputItem, out: Path, percentile: float
                           disable=not progress):
             depth = predictor.depth([frame])[0]
             colour = write_frame(out, f"{item.name}/{count:06d}", frame, depth, percentile, cmap)
+            if keep is not None:
+                keep.append(depth)
             if side_by_side:
                 pair = np.concatenate([frame, colour], axis=1)
                 if writer is None:
@@ -209,29 +213,33 @@ def _predict_video(predictor: Any, item: InputItem, out: Path, percentile: float
 
 def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | Path, *,
                       percentile: float = 95.0, cmap: str = "magma", progress: bool = True,
-                      side_by_side: bool = True) -> PredictionSummary:
-    """Predict every input (see the module docstring) into ``out``; an input that cannot be read
-    is recorded in the summary (and ``predict.json``) and the run goes on."""
+                      side_by_side: bool = True, keep: bool = False) -> PredictionSummary:
+    """Predict every input (see the module docstring) into ``out``, in order; an input that cannot
+    be read is recorded in the summary (and ``predict.json``) and the run goes on. ``keep``: the
+    depth maps are also kept in ``summary.depths``, in order."""
     from dipe.io import atomic_write_json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     items, ignored, missing = expand_inputs(inputs)
     summary = PredictionSummary(failed=list(missing), ignored=[str(p) for p in ignored])
-    images = [i for i in items if i.kind == "image"]
-    for item in tqdm(images, desc="images", unit="image", disable=not progress or len(images) < 2):
+    n_images = sum(item.kind == "image" for item in items)
+    bar = tqdm(total=n_images, desc="images", unit="image", disable=not progress or n_images < 2)
+    for item in items:  # in input order
         try:
-            frame = next(iter_frames(item))
-            write_frame(out, item.name, frame, predictor.depth([frame])[0], percentile, cmap)
-            summary.written[item.name] = 1
+            if item.kind == "image":
+                frame = next(iter_frames(item))
+                depth = predictor.depth([frame])[0]
+                write_frame(out, item.name, frame, depth, percentile, cmap)
+                summary.written[item.name] = 1
+                summary.depths.extend([depth] if keep else [])
+                bar.update(1)
+            else:
+                summary.written[item.name] = _predict_video(predictor, item, out, percentile, cmap,
+                                                            progress, side_by_side, summary.depths if keep else None)
         except DataError as err:
             summary.failed.append((str(item.path), str(err).split(": ", 1)[-1]))
-    for item in (i for i in items if i.kind == "video"):
-        try:
-            summary.written[item.name] = _predict_video(predictor, item, out, percentile, cmap,
-                                                        progress, side_by_side)
-        except DataError as err:
-            summary.failed.append((str(item.path), str(err).split(": ", 1)[-1]))
+    bar.close()
     metadata = {
         **predictor.metadata(),
         "units": "metres" if predictor.scale == "metric" else
