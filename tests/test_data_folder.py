@@ -23,8 +23,8 @@ W, H = 128, 64  # frames on disk (W, H)
 
 
 def moving_frames(count: int, width: int = W, height: int = H, shift: int = 3, seed: int = 0) -> list[np.ndarray]:
-    """(H,W,3) uint8 RGB: one random texture panned ``shift`` px per frame; the red channel of
-    the top-left pixel... is not used: frame k is recognised by ``np.roll`` of frame 0."""
+    """(H,W,3) uint8 RGB: one smooth random texture panned ``shift`` px per frame (a camera
+    moving sideways), so every frame differs from its neighbours and can be told apart."""
     rng = np.random.default_rng(seed)
     base = cv2.resize(rng.integers(0, 256, (height // 4, (width + shift * count) // 4, 3), dtype=np.uint8),
                       (width + shift * count, height), interpolation=cv2.INTER_LINEAR)
