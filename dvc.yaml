@@ -11,7 +11,7 @@ stages:
       - notebooks/01_data_prep.ipynb
       - dipe/synthetic
       - dipe/data
-      - dipe/config.py
+      - dipe/config
     params:
       - profile
       - profiles.${profile}.data

@@ -26,7 +26,7 @@ sys.path.insert(0, str(REPO))
 
 from dipe.config import load_config  # noqa: E402
 from dipe.synthetic import generate  # noqa: E402
-from dipe.synthetic.checks import photometric_consistency, warp_to_target  # noqa: E402
+from dipe.synthetic.consistency import photometric_consistency, warp_to_target  # noqa: E402
 from dipe.synthetic.jobs import (KittiDriveJob, OdometryJob, SnippetJob, drive_rig, drive_world,  # noqa: E402
                                  kitti_camera_poses)
 from dipe.synthetic.plan import SNIPPET_LENGTH, Layout, make_plan  # noqa: E402

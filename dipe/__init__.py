@@ -3,14 +3,16 @@
 Import rule (who may import whom; keep to it). Every module may import ``dipe.errors``,
 ``dipe.io`` and ``dipe.config``; beyond those:
 
-- ``dipe.errors``, ``dipe.io``: depend on nothing of the project; ``dipe.config`` only on ``errors``.
+- ``dipe.errors`` depends on nothing of the project; ``dipe.io`` and ``dipe.config`` only on
+  ``errors``.
 - ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
   project but each other (``masks`` may use ``photometric``).
 - ``dipe.objective``: the above. ``dipe.nets``: ``dipe.io`` and ``dipe.geometry``.
 - ``dipe.data``: ``config``, ``io``, ``geometry``. ``dipe.synthetic``: ``config``, ``io``,
   ``geometry`` (it writes the formats that ``dipe.data`` reads, without importing the readers).
-- ``dipe.evaluate`` (re-exported as ``dipe.metrics``): ``config``, ``io``, ``data``, ``nets``,
-  ``geometry``.
+- ``dipe.metrics``: the metric functions, pure numpy; nothing of the project, not even the three
+  above.
+- ``dipe.evaluate``: ``config``, ``io``, ``data``, ``nets``, ``geometry``, ``metrics``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
   import ``dipe.cli`` for the shared options.

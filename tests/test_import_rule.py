@@ -15,12 +15,14 @@ ALLOWED = {
     "nets": {"geometry"},
     "data": {"geometry"},
     "synthetic": {"geometry"},
-    "evaluate": {"data", "nets", "geometry"},
-    "metrics": {"evaluate"},
+    "evaluate": {"data", "nets", "geometry", "metrics"},
+    "metrics": set(),
     "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics"},
     "report": {"evaluate"},
 }
-ROUTERS = {"cli", "__main__", "config_cli", "train_cli"}  # command-line glue may import anything
+# parts that may not import even BASE: the rule's foundations and the pure metric functions
+STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set()}
+ROUTERS = {"cli", "__main__"}  # dipe/cli.py routes every subcommand (lazily) and may import anything
 
 
 def _part(path: Path) -> str:
@@ -53,7 +55,7 @@ def test_every_module_keeps_to_the_import_rule():
         if part in ROUTERS or part == "__init__":
             continue
         assert part in ALLOWED, f"{path}: part {part!r} is not in the import rule; add it"
-        allowed = ALLOWED[part] | BASE | {part}
+        allowed = STANDALONE[part] | {part} if part in STANDALONE else ALLOWED[part] | BASE | {part}
         if path.name == "cli.py":  # a part's command-line module uses dipe.cli's shared options
             allowed.add("cli")
         for imported in _imports(path) - allowed:

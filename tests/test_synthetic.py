@@ -18,7 +18,7 @@ import pytest
 from dipe.config import (AgentsConfig, CityscapesWorldConfig, DataConfig, KittiWorldConfig,
                          OdometryWorldConfig, SyntheticConfig)
 from dipe.synthetic import MOTION, generate, settings_hash
-from dipe.synthetic.checks import photometric_consistency
+from dipe.synthetic.consistency import photometric_consistency
 from dipe.synthetic.plan import make_plan
 
 CITYSCAPES_IDS = set(range(0, 34))  # official labelIds 0..33 (-1, the licence plate, is never written)

@@ -6,7 +6,7 @@
 
 Layout (one concern per module; all but ``predict`` and ``run`` are pure numpy):
 
-- ``metrics``: ``depth_errors``, ``benchmark_errors``, ``ate``, ``rotation_error``.
+- the metric functions live in ``dipe.metrics`` (re-exported here for convenience).
 - ``eigen``: crop, resize, median scaling, clamp; ``EigenProtocol`` (Tables I, III).
 - ``benchmark``: one global scale; ``BenchmarkProtocol`` (Table II).
 - ``regions``: background/dynamic/motion-pattern regions; ``RegionProtocol`` (Table IV).
@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from dipe.evaluate.metrics import (BENCHMARK_METRICS, DEPTH_METRICS, ate, benchmark_errors,
-                                   depth_errors, rotation_angle, rotation_error)
+from dipe.metrics import (BENCHMARK_METRICS, DEPTH_METRICS, ate, benchmark_errors,
+                          depth_errors, rotation_angle, rotation_error)
 from dipe.evaluate.run import PROTOCOLS
 
 __all__ = ["PROTOCOLS", "DEPTH_METRICS", "BENCHMARK_METRICS", "depth_errors", "benchmark_errors",

@@ -9,7 +9,7 @@
 * Scale (monocular models): **one** factor for the whole set, the median of the per-image ratios
   ``median(gt)/median(pred)`` over the first ``benchmark_scale_images`` (1000) images — the
   number Monodepth2 and the paper obtain for the server submission. Stereo/depth models: 1.
-* Metrics: ``dipe.evaluate.metrics.benchmark_errors`` per image (SILog, sqErrorRel, absErrorRel,
+* Metrics: ``dipe.metrics.benchmark_errors`` per image (SILog, sqErrorRel, absErrorRel,
   iRMSE, scaled as the devkit reports them), mean over images; the seven Eigen metrics too.
 
 The server evaluates the withheld test set; without it, the numbers here are those of the
@@ -24,8 +24,8 @@ import numpy as np
 
 from dipe.evaluate.bootstrap import bootstrap_intervals, resample_counts
 from dipe.evaluate.eigen import Scaling, median_ratio, ratio_stats, resize_prediction, scale_and_clamp
-from dipe.evaluate.metrics import (BENCHMARK_METRICS, DEPTH_METRICS, benchmark_errors_array,
-                                   depth_errors_array)
+from dipe.metrics import (BENCHMARK_METRICS, DEPTH_METRICS, benchmark_errors_array,
+                          depth_errors_array)
 
 __all__ = ["global_scale", "BenchmarkProtocol"]
 

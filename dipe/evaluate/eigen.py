@@ -11,7 +11,7 @@ Per test image, in this order (the protocol of Monodepth2 / the DiPE authors, to
 3. monocular models are scaled per image by ``median(gt) / median(pred)`` over those pixels
    (stereo- and depth-trained models are not scaled, see ``scaling_for``);
 4. the scaled prediction is clamped to ``[min_depth, max_depth]``;
-5. the seven metrics of ``dipe.evaluate.metrics.depth_errors`` per image, then the plain mean
+5. the seven metrics of ``dipe.metrics.depth_errors`` per image, then the plain mean
    over images. The per-image ratios' median and spread are reported.
 """
 
@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 
 from dipe.evaluate.bootstrap import bootstrap_intervals
-from dipe.evaluate.metrics import DEPTH_METRICS, depth_errors_array
+from dipe.metrics import DEPTH_METRICS, depth_errors_array
 
 __all__ = [
     "EIGEN_CROP",

@@ -12,7 +12,7 @@ Per snippet of ``L`` (5) consecutive frames:
   {−2..2}), windows centred so that consecutive windows share one frame and together cover the
   snippet (3 frames: centres 1 and 3; 5 frames: the single centre 2). ``chain_snippet`` then
   composes the camera-to-first poses ``C_s = C_c @ inv(T_{c→s})``.
-* Errors: ``dipe.evaluate.metrics.ate`` of the positions (first-frame alignment and one
+* Errors: ``dipe.metrics.ate`` of the positions (first-frame alignment and one
   least-squares scale per snippet) and ``rotation_error`` of the rotations; mean ± std (population
   std, as the reference code prints it) over the snippets of a sequence.
 """
@@ -26,7 +26,7 @@ from typing import Sequence
 import numpy as np
 
 from dipe.evaluate.bootstrap import bootstrap_intervals
-from dipe.evaluate.metrics import ate, rotation_error
+from dipe.metrics import ate, rotation_error
 
 __all__ = ["TEST_SEQUENCES", "SNIPPET_LENGTH", "Window", "relative_to_first", "pose_windows",
            "chain_snippet", "snippet_errors", "OdometryProtocol"]

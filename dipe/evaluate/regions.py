@@ -29,7 +29,7 @@ import numpy as np
 from dipe.evaluate.bootstrap import bootstrap_intervals, resample_counts
 from dipe.evaluate.eigen import (Scaling, median_ratio, ratio_stats, resize_prediction,
                                  scale_and_clamp, valid_mask)
-from dipe.evaluate.metrics import DEPTH_METRICS, depth_errors_array
+from dipe.metrics import DEPTH_METRICS, depth_errors_array
 
 __all__ = ["KITTI_REGIONS", "BACKGROUND", "weighted_region_mean", "RegionProtocol"]
 

@@ -50,7 +50,7 @@ def code_hash() -> str:
     """SHA-256 of the generator's own source files: a code change invalidates old worlds."""
     h = hashlib.sha256()
     for path in sorted(Path(__file__).parent.glob("*.py")):
-        if path.name in ("cli.py", "preview.py", "checks.py", "__init__.py"):
+        if path.name in ("cli.py", "preview.py", "consistency.py", "__init__.py"):
             continue
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     return h.hexdigest()
