@@ -1,4 +1,4 @@
-"""Atomic file writes and safe loading. Depends on nothing of the project.
+"""Atomic file writes and safe loading. Depends on nothing of the project but ``dipe.errors``.
 
 Every checkpoint and metrics file goes through these so a run killed mid-write never leaves a
 half-written file where a complete one is expected.
@@ -12,6 +12,8 @@ import os
 import tempfile
 from pathlib import Path
 from typing import Any
+
+from dipe.errors import CheckpointError
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "atomic_torch_save",
            "load_checkpoint", "read_json"]
@@ -77,8 +79,17 @@ def atomic_torch_save(obj: Any, path: str | Path) -> Path:
     return atomic_write_bytes(path, buffer.getvalue())
 
 
-def load_checkpoint(path: str | Path, map_location: str = "cpu") -> Any:
-    """``torch.load(path, weights_only=True)`` with an error that names the file."""
+TRAIN_AGAIN = "train the variant again from scratch: python -m dipe train --variant V --restart"
+"""What ``load_checkpoint`` tells a user to do with a training run's unreadable checkpoint."""
+
+
+def load_checkpoint(path: str | Path, map_location: str = "cpu", remedy: str = TRAIN_AGAIN) -> Any:
+    """``torch.load(path, weights_only=True)`` with errors that name the file.
+
+    Raises ``FileNotFoundError`` when ``path`` is not a file, and ``dipe.errors.CheckpointError``
+    (one line: the file, the first line of torch's reason, then ``remedy``) when it cannot be
+    read: truncated by a killed copy, corrupt, or holding objects a weights-only load refuses.
+    """
     import torch
 
     path = Path(path)
@@ -86,5 +97,7 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu") -> Any:
         raise FileNotFoundError(f"{path}: no such checkpoint")
     try:
         return torch.load(path, map_location=map_location, weights_only=True)
-    except Exception as err:  # torch raises several types for corrupt or unsafe files
-        raise ValueError(f"{path}: cannot load as a weights-only checkpoint: {err}") from err
+    except Exception as err:  # torch raises several types for truncated, corrupt or unsafe files
+        reason = (str(err).strip().splitlines() or [type(err).__name__])[0]
+        raise CheckpointError(f"{path}: cannot read this checkpoint (truncated, corrupt or not "
+                              f"weights-only: {reason}); {remedy}") from err

@@ -8,6 +8,7 @@ import math
 import pytest
 import torch
 
+from dipe.errors import CheckpointError, DipeInputError
 from dipe.io import atomic_torch_save, atomic_write_json, load_checkpoint, read_json
 
 
@@ -42,8 +43,22 @@ def test_checkpoint_errors_name_the_file(tmp_path):
         load_checkpoint(tmp_path / "nope.pt")
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="bad.pt: cannot load as a weights-only checkpoint"):
+    with pytest.raises(CheckpointError, match="bad.pt: cannot read this checkpoint"):
         load_checkpoint(bad)
     with pytest.raises(ValueError, match="broken.json: not valid JSON"):
         (tmp_path / "broken.json").write_text("{")
         read_json(tmp_path / "broken.json")
+
+
+def test_truncated_checkpoint_is_a_one_line_input_error_with_the_remedy(tmp_path):
+    path = atomic_torch_save({"epoch": 1, "w": torch.arange(1000.0)}, tmp_path / "best.pt")
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])  # a copy cut short
+    with pytest.raises(CheckpointError) as caught:
+        load_checkpoint(path)
+    message = str(caught.value)
+    assert isinstance(caught.value, DipeInputError)
+    assert message.startswith(f"{path}: cannot read this checkpoint") and "\n" not in message
+    assert message.endswith("python -m dipe train --variant V --restart")
+    with pytest.raises(CheckpointError, match=r"; do this$"):
+        load_checkpoint(path, remedy="do this")

@@ -59,7 +59,9 @@ def _plain_int(value: Any) -> int | None:
 def load_variant(cfg: Any, device: torch.device | str | None = None) -> LoadedVariant:
     """Build ``cfg.method``'s networks and load the trained weights.
 
-    Raises ``FileNotFoundError`` naming the checkpoint when the variant has not been trained.
+    Raises ``FileNotFoundError`` naming the checkpoint when the variant has not been trained and
+    ``dipe.errors.CheckpointError`` (naming it and the ``train --restart`` to run) when the file
+    cannot be read.
     The network input size is the training resolution recorded in the checkpoint (its
     ``config.train.height/width``), else ``cfg.train``'s.
     """
@@ -71,7 +73,9 @@ def load_variant(cfg: Any, device: torch.device | str | None = None) -> LoadedVa
         raise FileNotFoundError(
             f"{path}: no checkpoint for variant {cfg.variant!r} (profile {cfg.profile!r}); train it "
             f"first: python -m dipe train --variant {cfg.variant} --profile {cfg.profile}")
-    ckpt = load_checkpoint(path)
+    ckpt = load_checkpoint(path, remedy=(
+        f"train the variant again: python -m dipe train --variant {cfg.variant} "
+        f"--profile {cfg.profile} --restart"))
     device = torch.device(device) if device is not None else default_device()
     models = build_models(cfg.method, weights="scratch")
     parts = [("depth", models.depth), ("pose", models.pose)]
