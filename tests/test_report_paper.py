@@ -1,5 +1,6 @@
-"""The paper's numbers (dipe/report/paper_numbers.yaml) against the paper's .tex, against each
-other, and against params.yaml's variants."""
+"""The paper's numbers (dipe/report/paper_numbers.yaml) against the paper's tables
+(tests/data/paper_tables.tex, cut out of its .tex), against each other, and against params.yaml's
+variants."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ from dipe.report.paper import (TABLE_IDS, load_paper_numbers, parse_paper_number
                                unknown_variants)
 
 REPO = Path(__file__).resolve().parents[1]
-TEX = Path(__file__).resolve().parents[2] / "shared" / "paper" / "dipe-sensors-journal.tex"
+# the paper's six result tables, cut verbatim out of its .tex (see the file's header)
+TEX = Path(__file__).resolve().parent / "data" / "paper_tables.tex"
 YAML_PATH = REPO / "dipe" / "report" / "paper_numbers.yaml"
 DEPTH = ["abs_rel", "sq_rel", "rmse", "rmse_log", "a1", "a2", "a3"]
 
@@ -86,10 +88,6 @@ def _value(cell: str) -> float:
     return float(nums[0])
 
 
-needs_tex = pytest.mark.skipif(not TEX.is_file(), reason=f"{TEX} not present")
-
-
-@needs_tex
 @pytest.mark.parametrize("table_id, label_col, value_cols", [
     ("I", 0, slice(3, 10)), ("II", 0, slice(2, 6)), ("III", 1, slice(5, 12)),
     ("IV", 1, slice(2, 9)), ("VI", 1, slice(2, 9))])
@@ -124,7 +122,6 @@ def test_every_row_matches_the_tex(paper, table_id, label_col, value_cols):
             assert (region.pixels_k, region.percent) == (float(pixels), float(percent))
 
 
-@needs_tex
 def test_table_v_matches_the_tex(paper):
     table = paper.table("V")
     tex_rows = _tex_rows(table.label)
@@ -140,7 +137,6 @@ def test_table_v_matches_the_tex(paper):
         assert rows["09"].extra["frames"] == (None if frames.strip() == "-" else int(frames))
 
 
-@needs_tex
 def test_the_tex_reader_sees_the_commented_rows_as_absent():
     """Table V has two commented-out rows (Struct2Depth, Gordon et al.): not part of the table."""
     labels = [_norm(r["cells"][0]) for r in _tex_rows("tab:odom")]
