@@ -21,12 +21,12 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def world() -> Path:
-    """The smoke world in the profile's data.root (generated once; `dipe synth` skips a complete
-    world, so this is shared with the other end-to-end tests)."""
-    pytest.importorskip("dipe.synthetic.generate", reason="the synthetic world is not available yet")
+    """The smoke world in the profile's data.root, with the renderer's truth (generated once;
+    `dipe synth` skips a complete world, so this is shared with the other end-to-end tests)."""
     subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile", "smoke",
-                    "--quiet"], cwd=REPO, check=True, stdout=subprocess.DEVNULL)
-    cfg = load_config("dipe", "smoke", params_path=PARAMS)
+                    "--set", "synthetic.truth=true", "--quiet"], cwd=REPO, check=True,
+                   stdout=subprocess.DEVNULL)
+    cfg = load_config("dipe", "smoke", ["synthetic.truth=true"], params_path=PARAMS)
     return Path(cfg.base_dir) / cfg.data.root
 
 
@@ -73,8 +73,7 @@ def test_eval_samples_and_the_velodyne_ground_truth(world):
     truth_dir = world / "truth" / "kitti_raw"
     folder, frame, _ = eigen[0].name.split()
     truth_file = truth_dir / f"{folder.split('/')[1]}.npz"
-    if not truth_file.is_file():
-        pytest.skip("the smoke world keeps no renderer truth to compare with")
+    assert truth_file.is_file(), f"{truth_file}: the smoke world was generated without its truth"
     with np.load(truth_file) as npz:
         truth = npz["depth"][int(frame)]
     raw = c.data_path("kitti_raw")

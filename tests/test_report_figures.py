@@ -86,7 +86,8 @@ def test_snapshots_load_in_epoch_order_with_labels(tmp_path):
 
 
 def test_snapshots_written_by_the_trainer_load(tmp_path):
-    snapshots = pytest.importorskip("dipe.train.snapshots")
+    from dipe.train import snapshots
+
     errors = np.random.default_rng(0).random((2, 4, 6)).astype(np.float32)
     data = {"errors": errors, "mu": np.float64(errors.mean()), "sigma": np.float64(errors.std()),
             "bounds": np.array([0.1, 0.7]), "lower": np.float64(1.0), "upper": np.float64(0.5)}

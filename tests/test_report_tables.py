@@ -16,11 +16,10 @@ from dipe.report.results import (load_metrics, metric_interval, metric_value, me
 from dipe.report.tables import (DASH, build_table, build_tables, render_markdown, table_filename,
                                 write_tables)
 
-evaluate = pytest.importorskip("dipe.evaluate")
-from dipe.evaluate.benchmark import BenchmarkProtocol  # noqa: E402
-from dipe.evaluate.eigen import EigenProtocol  # noqa: E402
-from dipe.evaluate.odometry import OdometryProtocol  # noqa: E402
-from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol  # noqa: E402
+from dipe.evaluate.benchmark import BenchmarkProtocol
+from dipe.evaluate.eigen import EigenProtocol
+from dipe.evaluate.odometry import OdometryProtocol
+from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
 
 
 @pytest.fixture(scope="module")

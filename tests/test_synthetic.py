@@ -17,6 +17,7 @@ import pytest
 
 from dipe.config import (AgentsConfig, CityscapesWorldConfig, DataConfig, KittiWorldConfig,
                          OdometryWorldConfig, SyntheticConfig)
+from dipe.data.kitti import depth_from_velodyne
 from dipe.synthetic import MOTION, generate, settings_hash
 from dipe.synthetic.consistency import photometric_consistency
 from dipe.synthetic.plan import make_plan
@@ -225,10 +226,6 @@ def _sparse_depth(u, v, z, shape) -> np.ndarray:
 
 
 def test_velodyne_points_land_on_the_rendered_depth(world):
-    try:
-        from dipe.data.kitti import depth_from_velodyne
-    except ImportError:  # the project's reader is not there: the independent projection only
-        depth_from_velodyne = None
     plan = make_plan(TINY)
     for drive in plan.drives:
         truth = _truth(world, drive.folder)
@@ -256,12 +253,9 @@ def test_velodyne_points_land_on_the_rendered_depth(world):
             assert np.mean(rel < 1e-2) > 0.95  # the rest: surfaces the scanner sees past the camera's
             # through the project's reader (0-based pixels, camera z): the rendered depth at the
             # rounded pixel, which is at most half a pixel away from the point
-            if depth_from_velodyne is not None:
-                sparse = depth_from_velodyne(date_dir, scan, cam=2, velodyne_depth=False, devkit_offset=False)
-                own = _sparse_depth(*_project_points(date_dir, scan), dense.shape)
-                assert np.allclose(sparse, own, rtol=1e-5, atol=0)
-            else:
-                sparse = _sparse_depth(*_project_points(date_dir, scan), dense.shape)
+            sparse = depth_from_velodyne(date_dir, scan, cam=2, velodyne_depth=False, devkit_offset=False)
+            own = _sparse_depth(*_project_points(date_dir, scan), dense.shape)
+            assert np.allclose(sparse, own, rtol=1e-5, atol=0)
             hit = (sparse > 0) & (dense > 0)
             rel = np.abs(sparse[hit] - dense[hit]) / dense[hit]
             assert hit.sum() > 1000 and np.median(rel) < 0.015 and np.mean(rel < 0.05) > 0.9
