@@ -63,13 +63,16 @@ class ConfigError(DipeInputError):
     """A problem in ``params.yaml`` or in an override; the message names the key and the value."""
 
 
-def _range(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+def bounds(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
            hi_open: bool = False, doc: str = "") -> dict:
+    """The allowed range of a numeric setting, as ``setting`` metadata: ``lo``/``hi`` (None: no
+    limit), each closed unless ``lo_open``/``hi_open``; checked when params.yaml is loaded."""
     return {"lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open, "doc": doc}
 
 
-def _f(default: Any, **meta: Any) -> Any:
-    """A dataclass field with a default (lists copied) and validation metadata."""
+def setting(default: Any, **meta: Any) -> Any:
+    """A configuration field: a dataclass field with ``default`` (lists and dicts copied per
+    instance) and validation metadata (``**bounds(...)``)."""
     if isinstance(default, (list, dict)):
         return field(default_factory=lambda d=default: copy.deepcopy(d), metadata=meta)
     return field(default=default, metadata=meta)
@@ -98,7 +101,7 @@ class DataConfig:
     splits: str = "splits"  # <split>/{train,val,test}_files.txt
     motion_labels: str = "motion_labels"  # eigen/<index:03d>.png, the paper's encoding
     image_ext: Literal[".png", ".jpg"] = ".png"
-    num_workers: int = _f(0, **_range(0))
+    num_workers: int = setting(0, **bounds(0))
 
     def path(self, name: str, base: str | Path | None = None) -> Path:
         """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""
@@ -114,42 +117,42 @@ class DataConfig:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class KittiWorldConfig:
-    width: int = _f(1242, **_range(32))  # rectified image size of the first date; later dates
-    height: int = _f(375, **_range(32))  # are a few pixels smaller, as KITTI's days differ
-    dates: int = _f(2, **_range(1))  # calibration days; each has its own intrinsics
-    train_drives: int = _f(4, **_range(1))
-    val_drives: int = _f(1, **_range(1))
-    test_drives: int = _f(2, **_range(1))
-    frames_per_drive: int = _f(60, **_range(5))
-    test_frames_per_drive: int = _f(10, **_range(1))  # Eigen-like test frames drawn per test drive
-    benchmark_val_frames: int = _f(40, **_range(1))  # "1000" in the real val_selection_cropped
-    frame_rate: float = _f(10.0, **_range(0, lo_open=True))  # Hz
-    ego_speed: float = _f(10.0, **_range(0, lo_open=True))  # mean m/s (KITTI: about 1 m per frame)
-    velodyne_step_deg: float = _f(0.5, **_range(0.05, 5.0))  # horizontal step of the 64-beam scan
-    velodyne_sector_deg: float = _f(110.0, **_range(10.0, 360.0))  # scanned sector around forward
+    width: int = setting(1242, **bounds(32))  # rectified image size of the first date; later dates
+    height: int = setting(375, **bounds(32))  # are a few pixels smaller, as KITTI's days differ
+    dates: int = setting(2, **bounds(1))  # calibration days; each has its own intrinsics
+    train_drives: int = setting(4, **bounds(1))
+    val_drives: int = setting(1, **bounds(1))
+    test_drives: int = setting(2, **bounds(1))
+    frames_per_drive: int = setting(60, **bounds(5))
+    test_frames_per_drive: int = setting(10, **bounds(1))  # Eigen-like test frames drawn per test drive
+    benchmark_val_frames: int = setting(40, **bounds(1))  # "1000" in the real val_selection_cropped
+    frame_rate: float = setting(10.0, **bounds(0, lo_open=True))  # Hz
+    ego_speed: float = setting(10.0, **bounds(0, lo_open=True))  # mean m/s (KITTI: about 1 m per frame)
+    velodyne_step_deg: float = setting(0.5, **bounds(0.05, 5.0))  # horizontal step of the 64-beam scan
+    velodyne_sector_deg: float = setting(110.0, **bounds(10.0, 360.0))  # scanned sector around forward
 
 
 @dataclass(frozen=True)
 class OdometryWorldConfig:
-    sequences: int = _f(11, **_range(11, 22))  # 00-10 have poses, as in KITTI
-    frames_per_sequence: int = _f(60, **_range(5))
-    width: int = _f(1241, **_range(32))
-    height: int = _f(376, **_range(32))
-    frame_rate: float = _f(10.0, **_range(0, lo_open=True))
-    ego_speed: float = _f(10.0, **_range(0, lo_open=True))
-    sharp_turns: float = _f(0.7, **_range(0, 1))  # probability that a bend is a ~90 degree turn
+    sequences: int = setting(11, **bounds(11, 22))  # 00-10 have poses, as in KITTI
+    frames_per_sequence: int = setting(60, **bounds(5))
+    width: int = setting(1241, **bounds(32))
+    height: int = setting(376, **bounds(32))
+    frame_rate: float = setting(10.0, **bounds(0, lo_open=True))
+    ego_speed: float = setting(10.0, **bounds(0, lo_open=True))
+    sharp_turns: float = setting(0.7, **bounds(0, 1))  # probability that a bend is a ~90 degree turn
 
 
 @dataclass(frozen=True)
 class CityscapesWorldConfig:
-    width: int = _f(2048, **_range(32))
-    height: int = _f(1024, **_range(32))  # the bottom quarter shows the ego vehicle's hood
-    train_cities: int = _f(2, **_range(1))
-    val_cities: int = _f(1, **_range(1))  # the paper's validation = official test set
-    test_cities: int = _f(1, **_range(1))  # the paper's test = official validation set
-    snippets_per_city: int = _f(4, **_range(1))  # 30-frame snippets per city (20th annotated)
-    frame_rate: float = _f(17.0, **_range(0, lo_open=True))  # Hz
-    ego_speed: float = _f(8.0, **_range(0, lo_open=True))
+    width: int = setting(2048, **bounds(32))
+    height: int = setting(1024, **bounds(32))  # the bottom quarter shows the ego vehicle's hood
+    train_cities: int = setting(2, **bounds(1))
+    val_cities: int = setting(1, **bounds(1))  # the paper's validation = official test set
+    test_cities: int = setting(1, **bounds(1))  # the paper's test = official validation set
+    snippets_per_city: int = setting(4, **bounds(1))  # 30-frame snippets per city (20th annotated)
+    frame_rate: float = setting(17.0, **bounds(0, lo_open=True))  # Hz
+    ego_speed: float = setting(8.0, **bounds(0, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -158,22 +161,22 @@ class AgentsConfig:
     (similar: per 100 m ahead of the ego; crossing: per side street passed; parked: per 100 m of
     each parking lane). Test drives always get at least one agent of every motion pattern."""
 
-    similar: float = _f(1.5, **_range(0))  # ahead in the ego lane at about ego speed
-    oncoming: float = _f(2.0, **_range(0))  # in the other lane, towards the ego
-    crossing: float = _f(1.0, **_range(0))  # on side streets, crossing in front of the ego
-    slow: float = _f(1.0, **_range(0))  # crawling along the parking lanes
-    pedestrians: float = _f(4.0, **_range(0))
-    cyclists: float = _f(1.0, **_range(0))
-    parked: float = _f(8.0, **_range(0))  # static, labelled background
-    jam_probability: float = _f(0.2, **_range(0, 1))  # a drive's oncoming lane is a slow queue
+    similar: float = setting(1.5, **bounds(0))  # ahead in the ego lane at about ego speed
+    oncoming: float = setting(2.0, **bounds(0))  # in the other lane, towards the ego
+    crossing: float = setting(1.0, **bounds(0))  # on side streets, crossing in front of the ego
+    slow: float = setting(1.0, **bounds(0))  # crawling along the parking lanes
+    pedestrians: float = setting(4.0, **bounds(0))
+    cyclists: float = setting(1.0, **bounds(0))
+    parked: float = setting(8.0, **bounds(0))  # static, labelled background
+    jam_probability: float = setting(0.2, **bounds(0, 1))  # a drive's oncoming lane is a slow queue
 
 
 @dataclass(frozen=True)
 class RealismConfig:
-    exposure_jitter: float = _f(0.05, **_range(0, 1))  # std of the log gain; drifts from frame to frame
-    noise_std: float = _f(0.006, **_range(0, 1))  # sensor noise, fraction of full scale
-    blur_sigma: float = _f(0.5, **_range(0, 5))  # optical blur, pixels
-    jpeg_quality: int = _f(0, **_range(0, 100))  # >0: frames carry JPEG artefacts of that quality
+    exposure_jitter: float = setting(0.05, **bounds(0, 1))  # std of the log gain; drifts from frame to frame
+    noise_std: float = setting(0.006, **bounds(0, 1))  # sensor noise, fraction of full scale
+    blur_sigma: float = setting(0.5, **bounds(0, 5))  # optical blur, pixels
+    jpeg_quality: int = setting(0, **bounds(0, 100))  # >0: frames carry JPEG artefacts of that quality
 
 
 @dataclass(frozen=True)
@@ -192,32 +195,32 @@ class SyntheticConfig:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class TrainConfig:
-    height: int = _f(192, **_range(32, doc="network input height, a multiple of 32"))
-    width: int = _f(640, **_range(32, doc="network input width, a multiple of 32"))
-    epochs: int = _f(20, **_range(1))
-    steps_per_epoch: Optional[int] = _f(None, **_range(1))  # None: one pass over the split
-    batch_size: int = _f(16, **_range(1))
-    batch_size_full_resolution: int = _f(12, **_range(1))  # the paper's batch for that scheme
+    height: int = setting(192, **bounds(32, doc="network input height, a multiple of 32"))
+    width: int = setting(640, **bounds(32, doc="network input width, a multiple of 32"))
+    epochs: int = setting(20, **bounds(1))
+    steps_per_epoch: Optional[int] = setting(None, **bounds(1))  # None: one pass over the split
+    batch_size: int = setting(16, **bounds(1))
+    batch_size_full_resolution: int = setting(12, **bounds(1))  # the paper's batch for that scheme
     # Cityscapes variants train at their own size (paper: 512x192); None: height/width above
-    cityscapes_height: Optional[int] = _f(None, **_range(32, doc="a multiple of 32"))
-    cityscapes_width: Optional[int] = _f(None, **_range(32, doc="a multiple of 32"))
-    learning_rate: float = _f(1e-4, **_range(0, lo_open=True))
-    lr_milestones: list[int] = _f([15, 18])  # epochs after which lr is multiplied by lr_gamma
-    lr_gamma: float = _f(0.2, **_range(0, 1, lo_open=True))
+    cityscapes_height: Optional[int] = setting(None, **bounds(32, doc="a multiple of 32"))
+    cityscapes_width: Optional[int] = setting(None, **bounds(32, doc="a multiple of 32"))
+    learning_rate: float = setting(1e-4, **bounds(0, lo_open=True))
+    lr_milestones: list[int] = setting([15, 18])  # epochs after which lr is multiplied by lr_gamma
+    lr_gamma: float = setting(0.2, **bounds(0, 1, lo_open=True))
     weights: str = "imagenet"  # imagenet | scratch | <path to a torchvision-layout state dict>
-    outlier_warmup_steps: int = _f(0, **_range(0))  # steps before the outlier mask switches on
-    val_fraction: float = _f(0.1, **_range(0, 1, lo_open=True))  # the paper's 432 of 4,424
-    val_max_samples: Optional[int] = _f(None, **_range(1))
+    outlier_warmup_steps: int = setting(0, **bounds(0))  # steps before the outlier mask switches on
+    val_fraction: float = setting(0.1, **bounds(0, 1, lo_open=True))  # the paper's 432 of 4,424
+    val_max_samples: Optional[int] = setting(None, **bounds(1))
     seed: int = 0
     deterministic: bool = True
     jitter: bool = True
     flip: bool = True
-    log_every: int = _f(10, **_range(1))  # steps between training-curve points
+    log_every: int = setting(10, **bounds(1))  # steps between training-curve points
     # Fig. 3: the photometric-error snapshot of one fixed validation sample is saved before
     # training, after epoch max(1, round(snapshot_early_fraction * epochs)) (2 of the paper's 20)
     # and at the end.
-    snapshot_early_fraction: float = _f(0.1, **_range(0, 1))
-    snapshot_index: int = _f(0, **_range(0))  # index of that sample in the validation split
+    snapshot_early_fraction: float = setting(0.1, **bounds(0, 1))
+    snapshot_index: int = setting(0, **bounds(0))  # index of that sample in the validation split
 
     def _validate(self, where: str) -> None:
         for key in ("height", "width", "cityscapes_height", "cityscapes_width"):
@@ -236,12 +239,12 @@ class TrainConfig:
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class EvaluateConfig:
-    min_depth: float = _f(1e-3, **_range(0, lo_open=True))
-    max_depth: float = _f(80.0, **_range(0, lo_open=True))
-    bootstrap_samples: int = _f(1000, **_range(0))  # 0 disables the 95% intervals
-    confidence: float = _f(0.95, **_range(0, 1, lo_open=True, hi_open=True))
+    min_depth: float = setting(1e-3, **bounds(0, lo_open=True))
+    max_depth: float = setting(80.0, **bounds(0, lo_open=True))
+    bootstrap_samples: int = setting(1000, **bounds(0))  # 0 disables the 95% intervals
+    confidence: float = setting(0.95, **bounds(0, 1, lo_open=True, hi_open=True))
     flip_post_process: bool = False
-    benchmark_scale_images: int = _f(1000, **_range(1))  # per-image ratios whose median is the scale
+    benchmark_scale_images: int = setting(1000, **bounds(1))  # per-image ratios whose median is the scale
     checkpoint: Literal["best", "last"] = "best"
 
 
@@ -251,11 +254,11 @@ class EvaluateConfig:
 @dataclass(frozen=True)
 class MethodConfig:
     multiscale: Literal["standard", "full_resolution", "weighted"] = "weighted"
-    scale_factor: float = _f(0.25, **_range(0, lo_open=True))  # f in w_r = f^r
-    masks: list[str] = _f(["principled", "auto", "min_reprojection", "outlier"])
-    outlier_lower: float = _f(1.0, **_range(0))  # l: mu - l*sigma < P_s
-    outlier_upper: float = _f(0.5, **_range(0))  # u: P_s < mu + u*sigma
-    frames: list[int] = _f([0, -1, 1])
+    scale_factor: float = setting(0.25, **bounds(0, lo_open=True))  # f in w_r = f^r
+    masks: list[str] = setting(["principled", "auto", "min_reprojection", "outlier"])
+    outlier_lower: float = setting(1.0, **bounds(0))  # l: mu - l*sigma < P_s
+    outlier_upper: float = setting(0.5, **bounds(0))  # u: P_s < mu + u*sigma
+    frames: list[int] = setting([0, -1, 1])
     pose_input: Literal["pairs", "all"] = "pairs"
     supervision: Literal["mono", "stereo", "depth"] = "mono"
     dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes"] = (
@@ -263,14 +266,14 @@ class MethodConfig:
     )
     intrinsics: Literal["calibrated", "averaged"] = "calibrated"
     encoder_layers: Literal[18, 50] = 18
-    alpha: float = _f(0.85, **_range(0, 1))  # SSIM weight in PE
-    photometric_weight: float = _f(1.0, **_range(0))  # eta
-    smoothness_weight: float = _f(1e-3, **_range(0))  # lambda
-    smoothness_scale_factor: float = _f(0.5, **_range(0))  # e in e^r
-    num_scales: int = _f(4, **_range(1, 4))
-    min_depth: float = _f(0.1, **_range(0, lo_open=True))
-    max_depth: float = _f(100.0, **_range(0, lo_open=True))
-    ordinal_bins: int = _f(80, **_range(2))  # DORN-style SID bins (supervision: depth)
+    alpha: float = setting(0.85, **bounds(0, 1))  # SSIM weight in PE
+    photometric_weight: float = setting(1.0, **bounds(0))  # eta
+    smoothness_weight: float = setting(1e-3, **bounds(0))  # lambda
+    smoothness_scale_factor: float = setting(0.5, **bounds(0))  # e in e^r
+    num_scales: int = setting(4, **bounds(1, 4))
+    min_depth: float = setting(0.1, **bounds(0, lo_open=True))
+    max_depth: float = setting(100.0, **bounds(0, lo_open=True))
+    ordinal_bins: int = setting(80, **bounds(2))  # DORN-style SID bins (supervision: depth)
     label: str = ""  # how tables name the row, e.g. "Monodepth2-M (our re-implementation)"
 
     def _validate(self, where: str) -> None:
