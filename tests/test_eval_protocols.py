@@ -1,4 +1,4 @@
-"""dipe.evaluate protocols: each rule of DESIGN.md's "Evaluation protocols", checked by hand."""
+"""dipe.evaluate protocols: each rule of docs/protocols.md, checked on cases worked out by hand."""
 
 from __future__ import annotations
 
