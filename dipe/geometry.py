@@ -1,4 +1,4 @@
-"""Camera geometry of the view-synthesis objective: paper Eq. 11-12 (``p_s ~ K T D K^-1 p_t``).
+"""Camera geometry of the view-synthesis objective: paper Eqs. 10-11 (``p_s ~ K T D K^-1 p_t``).
 
 Conventions (every module that builds intrinsics or samples images must agree with these):
 

@@ -1,4 +1,4 @@
-"""The photometric error of the paper (Eq. 13): ``PE(a,b) = α(1 - SSIM(a,b))/2 + (1 - α)|a - b|``.
+"""The photometric error of the paper (Eq. 12): ``PE(a,b) = α(1 - SSIM(a,b))/2 + (1 - α)|a - b|``.
 
 SSIM is computed on 3x3 windows (a box filter, as Monodepth2 does) with reflection padding of one
 pixel, ``C1 = 0.01²``, ``C2 = 0.03²`` (images in [0,1]); its dissimilarity ``(1 - SSIM)/2`` is
