@@ -19,7 +19,8 @@ Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← c
 itself, where it sits, and the closest valid key; a wrong type or an out-of-range value names key
 and value.
 
-This module depends on nothing else in ``dipe`` but ``dipe.errors``.
+This module depends on nothing else in ``dipe`` but ``dipe.errors``. Its command line,
+``python -m dipe config``, is ``dipe.config.cli``.
 """
 
 from __future__ import annotations
