@@ -86,6 +86,11 @@ method:
   multiscale: weighted      # standard | full_resolution | weighted
   scale_factor: 0.25        # f, w_r = f^r
   masks: [principled, auto, min_reprojection, outlier]
+  # per_source: the authors' normalisation, each source map over the whole batch, sources summed
+  #   (sum_s sum_{b,p} M_s P_s / (sum_{b,p} M_s + 1e-7); plain means with no mask).
+  # per_sample_pooled: one count over all source maps of a sample, then the batch mean.
+  # identity_automask rows always use Monodepth2's mean of the per-pixel minimum.
+  photometric_normalisation: per_source
   outlier_lower: 1.0        # l
   outlier_upper: 0.5        # u
   frames: [0, -1, 1]
@@ -123,17 +128,21 @@ variants:
   dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
   dipe_f0125:           {scale_factor: 0.125, label: "DiPE, f = 0.125"}
   # reference rows of Tables I and IV (our re-implementations, named honestly)
+  # Monodepth2 rows train with Monodepth2's schedule: lr x0.1 after epoch 15 of 20 (0.75 of the
+  # profile's epochs)
   monodepth2_m:         {multiscale: full_resolution, masks: [identity_automask, min_reprojection],
-                         intrinsics: averaged, label: "Monodepth2-M (our re-implementation)"}
+                         intrinsics: averaged, label: "Monodepth2-M (our re-implementation)",
+                         train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
   monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], frames: [0],
-                         intrinsics: averaged, label: "Monodepth2-S (our re-implementation)"}
+                         intrinsics: averaged, label: "Monodepth2-S (our re-implementation)",
+                         train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
   dorn:                 {supervision: depth, masks: [], frames: [0], label: "DORN-style ordinal regression (our re-implementation)"}
   # Table II: the KITTI depth benchmark split
   benchmark_dipe:       {dataset: kitti_benchmark, label: DiPE}
   benchmark_monodepth2: {dataset: kitti_benchmark, multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], intrinsics: averaged,
-                         label: "Monodepth2 (our re-implementation)"}
+                         label: "Monodepth2 (our re-implementation)", train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
   # Table V: odometry, pose input of 2, 3 and 5 frames (5 frames drops minimum reprojection)
   odom_dipe_2:          {dataset: kitti_odometry, pose_input: pairs, frames: [0, -1, 1], label: "DiPE (2 frames)"}
   odom_dipe_3:          {dataset: kitti_odometry, pose_input: all, frames: [0, -1, 1], label: "DiPE (3 frames)"}
@@ -142,7 +151,7 @@ variants:
   # Table VI: Cityscapes, frames {0, -2, +2}
   cs_monodepth2:        {dataset: cityscapes, frames: [0, -2, 2], multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], intrinsics: averaged,
-                         label: "Monodepth2 (our re-implementation)"}
+                         label: "Monodepth2 (our re-implementation)", train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
   cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
                          masks: [principled, auto, min_reprojection], label: Baseline II}
   cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,

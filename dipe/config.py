@@ -47,6 +47,7 @@ __all__ = [
     "PathsConfig",
     "Config",
     "MASK_NAMES",
+    "PHOTOMETRIC_NORMALISATIONS",
     "DATASETS",
     "load_params",
     "resolve",
@@ -79,6 +80,11 @@ MASK_NAMES = ("principled", "auto", "min_reprojection", "outlier", "identity_aut
 """Masks the objective knows. ``identity_automask`` is Monodepth2's automasking (identity
 reprojection with a 1e-5 random tie-breaker inside the per-pixel minimum); ``auto`` is the paper's
 Eq. 9, per source map."""
+
+PHOTOMETRIC_NORMALISATIONS = ("per_source", "per_sample_pooled")
+"""How the masked photometric term is normalised (``dipe.objective``): ``per_source``, the
+authors' (each source map over the whole batch, sources summed); ``per_sample_pooled``, one count
+over all source maps of a sample, then the batch mean."""
 
 DATASETS = ("kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes")
 
@@ -203,6 +209,10 @@ class TrainConfig:
     cityscapes_width: Optional[int] = _f(None, **_range(32, doc="a multiple of 32"))
     learning_rate: float = _f(1e-4, **_range(0, lo_open=True))
     lr_milestones: list[int] = _f([15, 18])  # epochs after which lr is multiplied by lr_gamma
+    # milestones as fractions of `epochs` (floor(f * epochs)); when set they replace
+    # lr_milestones, so one schedule (e.g. Monodepth2's step at 15 of 20: [0.75]) scales with
+    # every profile's epochs
+    lr_milestone_fractions: Optional[list[float]] = None
     lr_gamma: float = _f(0.2, **_range(0, 1, lo_open=True))
     weights: str = "imagenet"  # imagenet | scratch | <path to a torchvision-layout state dict>
     outlier_warmup_steps: int = _f(0, **_range(0))  # steps before the outlier mask switches on
@@ -229,6 +239,15 @@ class TrainConfig:
                 )
         if sorted(self.lr_milestones) != list(self.lr_milestones):
             raise ConfigError(f"{where}.lr_milestones = {self.lr_milestones}: must be increasing")
+        fractions = self.lr_milestone_fractions
+        if fractions is not None and (
+                sorted(fractions) != list(fractions) or any(not 0 < f < 1 for f in fractions)):
+            raise ConfigError(f"{where}.lr_milestone_fractions = {fractions}: must be increasing "
+                              "fractions in (0, 1)")
+
+    def milestones_from_fractions(self) -> list[int]:
+        """``floor(f * epochs)`` for each fraction (at least 1), without repeats."""
+        return sorted({max(1, int(f * self.epochs)) for f in self.lr_milestone_fractions or ()})
 
 
 # --------------------------------------------------------------------------------------------
@@ -242,7 +261,7 @@ class EvaluateConfig:
     confidence: float = _f(0.95, **_range(0, 1, lo_open=True, hi_open=True))
     flip_post_process: bool = False
     benchmark_scale_images: int = _f(1000, **_range(1))  # per-image ratios whose median is the scale
-    checkpoint: Literal["best", "last"] = "best"
+    checkpoint: Literal["best", "last"] = "last"  # last: the authors' and Monodepth2's choice
 
 
 # --------------------------------------------------------------------------------------------
@@ -253,6 +272,8 @@ class MethodConfig:
     multiscale: Literal["standard", "full_resolution", "weighted"] = "weighted"
     scale_factor: float = _f(0.25, **_range(0, lo_open=True))  # f in w_r = f^r
     masks: list[str] = _f(["principled", "auto", "min_reprojection", "outlier"])
+    # per_source (the authors') | per_sample_pooled: see PHOTOMETRIC_NORMALISATIONS
+    photometric_normalisation: Literal["per_source", "per_sample_pooled"] = "per_source"
     outlier_lower: float = _f(1.0, **_range(0))  # l: mu - l*sigma < P_s
     outlier_upper: float = _f(0.5, **_range(0))  # u: P_s < mu + u*sigma
     frames: list[int] = _f([0, -1, 1])
@@ -283,6 +304,11 @@ class MethodConfig:
             raise ConfigError(f"{where}.masks = {self.masks}: a mask is listed twice")
         if "auto" in self.masks and "identity_automask" in self.masks:
             raise ConfigError(f"{where}.masks: 'auto' and 'identity_automask' are alternatives")
+        if "identity_automask" in self.masks and sorted(self.masks) != [
+                "identity_automask", "min_reprojection"]:
+            raise ConfigError(
+                f"{where}.masks = {self.masks}: 'identity_automask' is Monodepth2's loss (the "
+                "mean of the per-pixel minimum) and goes with 'min_reprojection' only")
         if not self.frames or self.frames[0] != 0:
             raise ConfigError(f"{where}.frames = {self.frames}: the first frame must be 0 (target)")
         if len(set(self.frames)) != len(self.frames):
@@ -551,6 +577,9 @@ def resolve(
     classes = {"data": DataConfig, "synthetic": SyntheticConfig, "train": TrainConfig,
                "evaluate": EvaluateConfig, "method": MethodConfig, "paths": PathsConfig}
     built = {name: _build(cls, sections[name], wheres[name]) for name, cls in classes.items()}
+    if built["train"].lr_milestone_fractions is not None:  # one schedule for every profile
+        built["train"] = dataclasses.replace(
+            built["train"], lr_milestones=built["train"].milestones_from_fractions())
     if built["method"].dataset == "cityscapes":  # one place decides the Cityscapes input size
         t = built["train"]
         built["train"] = dataclasses.replace(

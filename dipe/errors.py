@@ -5,3 +5,7 @@ Depends on nothing."""
 
 class DipeInputError(ValueError):
     """Bad input: the message names the file and the key, line or value."""
+
+
+class CheckpointError(DipeInputError):
+    """A checkpoint file that cannot be read."""

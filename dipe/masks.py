@@ -4,14 +4,19 @@ Every mask is a boolean tensor computed from detached inputs: no gradient flows 
 neither through the pixels it selects nor through the statistics (μ, σ) it is built from.
 Shapes: ``errors`` (B,S,H,W) is one photometric error map ``P_s`` per source view s.
 
-- :func:`principled_mask` (Eq. 6): the reprojected point lies inside the source image box
-  (``-0.5 <= u <= W - 0.5``, ``-0.5 <= v <= H - 0.5`` in :mod:`dipe.geometry`'s pixel
-  coordinates: the image's own extent, so float noise on a border row's centre does not drop it)
-  and in front of the source camera.
+- :func:`principled_mask` (Eq. 6), as the authors' code builds it: the normalised sampling
+  coordinates satisfy ``|x| <= 1`` and ``|y| <= 1`` (the reprojected point lies between the
+  border pixels' centres), up to a float32 rounding tolerance of ``BOX_TOLERANCE`` (1e-5, 1/300 of
+  a pixel at 640 columns: a border row that does not move must not drop out on a rounding error
+  of 1e-7, which the authors' float arithmetic decides one way or the other). No depth test, as
+  in the authors' mask: :func:`dipe.geometry.project` clamps the depth at 1e-7, so a point behind
+  the source camera lands far outside the box.
 - :func:`auto_mask` (Eq. 7, the paper's form, per source): ``P_s < PE(I_t, I_s)``, strict.
-- :func:`min_reprojection_mask` (Eq. 8): ``P_s <= min_s' P_s'``; ties keep every tied source.
+- :func:`min_reprojection_mask` (Eq. 8): ``P_s <= min_s' P_s' + 1e-7`` (the authors' offset);
+  ties keep every tied source.
 - :func:`outlier_mask` (Eqs. 1-3): ``μ - lσ < P_s < μ + uσ``, strict, with μ and σ the mean and
-  the (population) standard deviation of the errors of **all source maps of a sample together**.
+  the standard deviation (torch's unbiased default, divided by n - 1, as the authors' code) of the
+  errors of **all source maps of a sample together**.
 - :func:`identity_automask` (Monodepth2): the identity errors ``PE(I_t, I_s)`` plus a 1e-5
   Gaussian tie-breaker join the per-pixel minimum; source s counts where ``P_s`` is below the
   smallest (noisy) identity error, i.e. where a reprojection wins.
@@ -26,6 +31,8 @@ from typing import NamedTuple, Optional
 import torch
 
 __all__ = [
+    "BOX_TOLERANCE",
+    "MIN_REPROJECTION_OFFSET",
     "principled_mask",
     "auto_mask",
     "min_reprojection_mask",
@@ -36,29 +43,27 @@ __all__ = [
 ]
 
 
+BOX_TOLERANCE = 1e-5
+"""Float32 rounding tolerance of the image box ``|x|, |y| <= 1`` (normalised coordinates)."""
+
+MIN_REPROJECTION_OFFSET = 1e-7
+"""Added to the per-pixel minimum before the ``<=`` test of Eq. 8 (the authors' code)."""
+
+
 def _check_errors(errors: torch.Tensor, name: str = "errors") -> None:
     if errors.dim() != 4:
         raise ValueError(f"{name} has shape {tuple(errors.shape)}: expected (B,S,H,W)")
 
 
 @torch.no_grad()
-def principled_mask(coords: torch.Tensor, source_depth: Optional[torch.Tensor] = None,
-                    source_size: Optional[tuple[int, int]] = None) -> torch.Tensor:
+def principled_mask(coords: torch.Tensor) -> torch.Tensor:
     """Normalised sampling coordinates (B,H,W,2) (``x = 2u/(W_s-1) - 1``, as
-    :func:`dipe.geometry.project` makes them) -> (B,1,H,W) bool: the point is inside the source
-    image box ``|x| <= 1 + 1/(W_s-1)``, ``|y| <= 1 + 1/(H_s-1)`` (half a pixel beyond the border
-    pixels' centres) and, if ``source_depth`` (B,1,H,W) is given, ``source_depth > 0``.
-    ``source_size`` (H_s, W_s) defaults to the target's (H, W)."""
+    :func:`dipe.geometry.project` makes them) -> (B,1,H,W) bool: ``|x| <= 1`` and ``|y| <= 1``
+    (each up to ``BOX_TOLERANCE``)."""
     if coords.dim() != 4 or coords.shape[-1] != 2:
         raise ValueError(f"coords has shape {tuple(coords.shape)}: expected (B,H,W,2)")
-    coords = coords.detach()
-    height, width = source_size if source_size is not None else coords.shape[1:3]
-    limit_x = 1.0 + 1.0 / max(width - 1, 1)
-    limit_y = 1.0 + 1.0 / max(height - 1, 1)
-    inside = ((coords[..., 0].abs() <= limit_x) & (coords[..., 1].abs() <= limit_y)).unsqueeze(1)
-    if source_depth is not None:
-        inside = inside & (source_depth.detach() > 0)
-    return inside
+    limit = 1.0 + BOX_TOLERANCE
+    return (coords.detach().abs() <= limit).all(dim=-1).unsqueeze(1)
 
 
 @torch.no_grad()
@@ -75,12 +80,11 @@ def auto_mask(errors: torch.Tensor, identity_errors: torch.Tensor) -> torch.Tens
 
 @torch.no_grad()
 def min_reprojection_mask(errors: torch.Tensor) -> torch.Tensor:
-    """Eq. 8: ``P_s <= min_s' P_s'`` over the source dimension, (B,S,H,W) -> (B,S,H,W) bool.
-
-    Every source that attains the minimum is kept (ties are not broken)."""
+    """Eq. 8: ``P_s <= min_s' P_s' + 1e-7`` over the source dimension, (B,S,H,W) -> (B,S,H,W)
+    bool (the authors' offset; every source within it of the minimum is kept, ties included)."""
     _check_errors(errors)
     errors = errors.detach()
-    return errors <= errors.min(dim=1, keepdim=True).values
+    return errors <= errors.min(dim=1, keepdim=True).values + MIN_REPROJECTION_OFFSET
 
 
 class OutlierMask(NamedTuple):
@@ -101,7 +105,7 @@ class OutlierMask(NamedTuple):
 @torch.no_grad()
 def outlier_mask(errors: torch.Tensor, lower: float = 1.0, upper: float = 0.5) -> OutlierMask:
     """Eqs. 1-3: ``μ - lower·σ < P_s < μ + upper·σ`` with ``μ``, ``σ`` over all pixels of all
-    source maps of each sample (population standard deviation, i.e. divided by the count).
+    source maps of each sample (torch's unbiased standard deviation, divided by n - 1).
 
     (B,S,H,W) -> :class:`OutlierMask` (unpacks as ``mask, mu, sigma, lower, upper``).
     """
@@ -111,7 +115,7 @@ def outlier_mask(errors: torch.Tensor, lower: float = 1.0, upper: float = 0.5) -
     errors = errors.detach()
     flat = errors.reshape(errors.shape[0], -1)
     mu = flat.mean(dim=1)
-    sigma = flat.std(dim=1, correction=0)
+    sigma = flat.std(dim=1)
     lo = (mu - lower * sigma).view(-1, 1, 1, 1)
     hi = (mu + upper * sigma).view(-1, 1, 1, 1)
     return OutlierMask(mask=(errors > lo) & (errors < hi), mu=mu, sigma=sigma,

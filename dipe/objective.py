@@ -6,27 +6,28 @@ schemes), the Monodepth2-style objective (``identity_automask``) and stereo trai
 ``"s"`` with the known target->partner transform: the same warping, the same objective).
 
 Per scale ``r`` (``R = num_scales``) and source ``s``, with ``P_s`` the photometric error map
-(:func:`dipe.photometric.photometric_error`) of the warped source against the target:
+(:func:`dipe.photometric.photometric_error`) of the warped source against the target and ``M_s``
+the AND of the configured masks:
 
 ``L = (1/R) Σ_r [ η w_r Lp_r + λ e^r Ls_r ]``
 
 - ``w_r``: 1 for the ``standard`` and ``full_resolution`` schemes, ``f^r`` for ``weighted``.
-- ``Lp_r`` (the masked photometric term). **Normalisation** -- Eq. 10 writes
-  ``Σ_s Σ(M_s P_s)/#(M_s = 1)``; we read the count as one count over all source maps of a sample:
-  ``Lp_r(b) = Σ_s Σ_p M_s P_s / Σ_s Σ_p M_s``, then the mean over the batch. This is the mean of
-  the per-pixel minimum when only minimum reprojection is on (Monodepth2's loss, on which the
-  authors built), the mean over sources when no mask is on (so η means the same for 2 and 4
-  sources), and every kept pixel of a sample weighs the same. (Summing per-source masked means
-  instead would double η for two sources and over-weight a source that keeps few pixels.)
-- With ``identity_automask`` (Monodepth2), the per-pixel minimum runs over the reprojection
-  errors and the noisy identity errors together, and the term is its mean: pixels where an
-  identity error wins add that (constant, gradient-free) value to the numerator and count in the
-  denominator, exactly as Monodepth2 averages its per-pixel minimum over all pixels.
-- **All-masked samples**: a sample with no kept pixel at a scale contributes 0 to ``Lp_r`` (the
-  count is clamped to 1), so the loss stays finite and that sample sends no photometric gradient.
-  The batch mean still divides by B.
+- ``Lp_r``, normalised as ``method.photometric_normalisation`` says:
+
+  - ``per_source`` (default; the authors' ``compute_losses``): each source map is normalised over
+    the whole batch and the sources are **summed**,
+    ``Lp_r = Σ_s Σ_{b,p} M_s P_s / (Σ_{b,p} M_s + 1e-7)``; with no mask configured (Baseline I)
+    the plain means, ``Lp_r = Σ_s mean_{b,p} P_s``. A source map with no kept pixel adds 0.
+  - ``per_sample_pooled``: one count over all source maps of a sample,
+    ``Lp_r(b) = Σ_s Σ_p M_s P_s / max(1, Σ_s Σ_p M_s)``, then the mean over the batch (with no
+    mask: the mean over sources). Not the authors'; kept as an alternative reading of Eq. 10.
+- With ``identity_automask`` (Monodepth2's loss, with ``min_reprojection`` and no other mask) the
+  term is Monodepth2's: the mean over batch and pixels of the per-pixel minimum over the identity
+  errors ``PE(I_t, I_s)`` (plus a 1e-5 Gaussian tie-breaker) and the reprojection errors, whatever
+  the normalisation key says.
 - ``Ls_r``: edge-aware smoothness (Eq. 14) on the scale's own disparity (the sigmoid output)
-  divided by its per-sample mean, against the target image at the same scale.
+  divided by its per-sample mean (+1e-7), against the target image at the same scale; ``e = 0.5``
+  gives the authors' ``/ 2^r``.
 
 Multi-scale schemes: ``standard`` and ``weighted`` warp at each scale's resolution with that
 level's intrinsics and image-pyramid level; ``full_resolution`` upsamples each scale's disparity
@@ -37,19 +38,24 @@ Masks (``method.masks``, AND-ed; all detached): see :mod:`dipe.masks`. The outli
 ``outlier_enabled=False`` leaves the outlier mask out (the trainer's warm-up); its statistics and
 the fraction it would keep are still reported.
 
-This module depends on ``dipe.geometry``, ``dipe.photometric`` and ``dipe.masks`` only (the
-config is read by attribute).
+The steps of one scale are pure functions: :func:`warp_sources` (all sources at once, stacked into
+the batch dimension), :func:`identity_errors`, :func:`combine_masks` and the photometric terms
+:func:`per_source_term`, :func:`pooled_term`, :func:`identity_automask_term`.
+
+This module depends on ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks`` and ``dipe.config``'s
+constants only (the config is read by attribute).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Hashable, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Hashable, Mapping, NamedTuple, Optional, Sequence
 
 import torch
 import torch.nn.functional as F
 
 from dipe import geometry, masks
+from dipe.config import MASK_NAMES, PHOTOMETRIC_NORMALISATIONS
 from dipe.photometric import photometric_error
 
 if TYPE_CHECKING:  # only for type hints; the objective reads the config by attribute
@@ -57,15 +63,27 @@ if TYPE_CHECKING:  # only for type hints; the objective reads the config by attr
 
 __all__ = [
     "IDENTITY_NOISE",
+    "MASK_COUNT_EPS",
     "ObjectiveOutput",
     "DiPEObjective",
     "OrdinalObjective",
     "smoothness_loss",
     "scale_weights",
+    "Warped",
+    "warp_sources",
+    "identity_errors",
+    "MaskResult",
+    "combine_masks",
+    "per_source_term",
+    "pooled_term",
+    "identity_automask_term",
 ]
 
 IDENTITY_NOISE = 1e-5
 """Standard deviation of Monodepth2's random tie-breaker added to the identity errors."""
+
+MASK_COUNT_EPS = 1e-7
+"""Added to each source map's kept-pixel count (the authors' normalisation)."""
 
 _SCHEMES = ("standard", "full_resolution", "weighted")
 
@@ -105,8 +123,8 @@ def scale_weights(scheme: str, num_scales: int, scale_factor: float) -> list[flo
 def smoothness_loss(disp: torch.Tensor, image: torch.Tensor) -> torch.Tensor:
     """Edge-aware smoothness (Eq. 14): disparity (B,1,H,W), image (B,3,H,W) -> scalar.
 
-    ``mean(|∂x d*| exp(-|∂x I|)) + mean(|∂y d*| exp(-|∂y I|))`` with ``d* = d / mean(d)`` per
-    sample and the image gradients averaged over colour channels."""
+    ``mean(|∂x d*| exp(-|∂x I|)) + mean(|∂y d*| exp(-|∂y I|))`` with ``d* = d / (mean(d) + 1e-7)``
+    per sample and the image gradients averaged over colour channels (the authors' form)."""
     if disp.shape[-2:] != image.shape[-2:]:
         raise ValueError(f"smoothness: disparity {tuple(disp.shape)} and image "
                          f"{tuple(image.shape)} differ in size")
@@ -120,6 +138,133 @@ def smoothness_loss(disp: torch.Tensor, image: torch.Tensor) -> torch.Tensor:
 
 def _fraction(mask: torch.Tensor) -> torch.Tensor:
     return mask.float().mean().detach()
+
+
+# ------------------------------------------------------------------------------------------
+# the steps of one scale, as pure functions
+# ------------------------------------------------------------------------------------------
+class Warped(NamedTuple):
+    """``errors`` (B,S,h,w): ``P_s`` of every warped source against the target; ``grid``
+    (B,S,h,w,2): the normalised sampling coordinates in each source."""
+
+    errors: torch.Tensor
+    grid: torch.Tensor
+
+
+def warp_sources(target: torch.Tensor, sources: torch.Tensor, disparity: torch.Tensor,
+                 transforms: torch.Tensor, K: torch.Tensor, min_depth: float, max_depth: float,
+                 alpha: float) -> Warped:
+    """Warp every source into the target and compare: one backprojection, one projection, one
+    sampling and one photometric error for all sources (stacked into the batch dimension).
+
+    ``target`` (B,3,h,w), ``sources`` (B,S,3,h,w), ``disparity`` (B,1,h,w) sigmoid output at the
+    target's size, ``transforms`` (B,S,4,4) ``T_{t->s}``, ``K`` (B,4,4) pixel intrinsics of this
+    level -> :class:`Warped`.
+    """
+    batch, num_sources, channels, height, width = sources.shape
+    if disparity.shape[-2:] != (height, width) or target.shape[-2:] != (height, width):
+        raise ValueError(f"disparity {tuple(disparity.shape)}, target {tuple(target.shape)} and "
+                         f"sources {tuple(sources.shape)} differ in size")
+    _, depth = geometry.disp_to_depth(disparity, min_depth, max_depth)
+    points = geometry.backproject(depth, torch.linalg.inv(K))  # (B,4,N)
+    # sources move to the front of the batch dimension: index s*B + b
+    stacked_points = points.repeat(num_sources, 1, 1)
+    stacked_T = transforms.transpose(0, 1).reshape(num_sources * batch, 4, 4)
+    stacked_K = K.repeat(num_sources, 1, 1)
+    proj = geometry.project(stacked_points, stacked_K, stacked_T, height, width)
+    stacked_sources = sources.transpose(0, 1).reshape(num_sources * batch, channels, height, width)
+    warped = geometry.sample(stacked_sources, proj.grid)
+    errors = photometric_error(warped, target.repeat(num_sources, 1, 1, 1), alpha)
+    errors = errors.reshape(num_sources, batch, height, width).transpose(0, 1)
+    grid = proj.grid.reshape(num_sources, batch, height, width, 2).transpose(0, 1)
+    return Warped(errors=errors, grid=grid)
+
+
+@torch.no_grad()
+def identity_errors(target: torch.Tensor, sources: torch.Tensor, alpha: float) -> torch.Tensor:
+    """``PE(I_s, I_t)`` of the unwarped sources: target (B,3,h,w), sources (B,S,3,h,w) ->
+    (B,S,h,w), detached (they do not depend on the networks)."""
+    batch, num_sources, channels, height, width = sources.shape
+    stacked = sources.transpose(0, 1).reshape(num_sources * batch, channels, height, width)
+    errors = photometric_error(stacked, target.repeat(num_sources, 1, 1, 1), alpha)
+    return errors.reshape(num_sources, batch, height, width).transpose(0, 1)
+
+
+class MaskResult(NamedTuple):
+    """``keep`` (B,S,h,w) bool: the AND of the masks in use; ``fractions``: mask name -> the
+    fraction of pixels it keeps (plus ``"final"``); ``outlier``: the outlier mask and its
+    statistics (None when neither configured nor asked for); ``identity_min`` (B,1,h,w): the
+    smallest noisy identity error (``identity_automask`` only, else None)."""
+
+    keep: torch.Tensor
+    fractions: dict[str, torch.Tensor]
+    outlier: Optional[masks.OutlierMask]
+    identity_min: Optional[torch.Tensor]
+
+
+@torch.no_grad()
+def combine_masks(errors: torch.Tensor, grid: torch.Tensor, identity: Optional[torch.Tensor],
+                  names: Sequence[str], outlier_lower: float, outlier_upper: float,
+                  outlier_enabled: bool, outlier_stats: bool,
+                  generator: Optional[torch.Generator] = None) -> MaskResult:
+    """The masks ``names`` (a subset of ``config.MASK_NAMES``) on errors (B,S,h,w) with grid
+    (B,S,h,w,2) and identity errors (B,S,h,w) (needed by ``auto`` and ``identity_automask``).
+    ``outlier_enabled=False`` leaves the outlier mask out of ``keep``; ``outlier_stats`` computes
+    the outlier statistics even when ``outlier`` is not among ``names`` (for the report)."""
+    batch, num_sources = errors.shape[:2]
+    keep = torch.ones_like(errors, dtype=torch.bool)
+    fractions: dict[str, torch.Tensor] = {}
+    identity_min = None
+    for name in names:
+        if name == "principled":
+            m = masks.principled_mask(grid.reshape(batch * num_sources, *grid.shape[2:]))
+            m = m.reshape(batch, num_sources, *errors.shape[2:])
+        elif name == "auto":
+            m = masks.auto_mask(errors, identity)
+        elif name == "min_reprojection":
+            m = masks.min_reprojection_mask(errors)
+        elif name == "identity_automask":
+            automask = masks.identity_automask(errors, identity, IDENTITY_NOISE, generator)
+            m, identity_min = automask.mask, automask.identity_min
+        else:  # outlier: applied below so that its statistics are always available
+            continue
+        fractions[name] = _fraction(m)
+        keep = keep & m
+    outlier = None
+    if "outlier" in names or outlier_stats:
+        outlier = masks.outlier_mask(errors, outlier_lower, outlier_upper)
+        if "outlier" in names:
+            fractions["outlier"] = _fraction(outlier.mask)
+            if outlier_enabled:
+                keep = keep & outlier.mask
+    fractions["final"] = _fraction(keep)
+    return MaskResult(keep=keep, fractions=fractions, outlier=outlier, identity_min=identity_min)
+
+
+def per_source_term(errors: torch.Tensor, keep: Optional[torch.Tensor]) -> torch.Tensor:
+    """The authors' normalisation: ``Σ_s Σ_{b,p} M_s P_s / (Σ_{b,p} M_s + 1e-7)`` with errors and
+    keep (B,S,h,w); ``keep=None`` (no mask configured): ``Σ_s mean_{b,p} P_s``. -> scalar."""
+    if keep is None:
+        return errors.mean(dim=(0, 2, 3)).sum()
+    keep_f = keep.to(errors.dtype)
+    numerator = (keep_f * errors).sum(dim=(0, 2, 3))
+    return (numerator / (keep_f.sum(dim=(0, 2, 3)) + MASK_COUNT_EPS)).sum()
+
+
+def pooled_term(errors: torch.Tensor, keep: Optional[torch.Tensor]) -> torch.Tensor:
+    """The ``per_sample_pooled`` normalisation: ``mean_b [Σ_s Σ_p M_s P_s / max(1, Σ_s Σ_p M_s)]``
+    with errors and keep (B,S,h,w) (``keep=None``: every pixel kept). -> scalar."""
+    if keep is None:
+        return errors.mean()
+    keep_f = keep.to(errors.dtype)
+    numerator = (keep_f * errors).sum(dim=(1, 2, 3))
+    return (numerator / keep_f.sum(dim=(1, 2, 3)).clamp(min=1.0)).mean()
+
+
+def identity_automask_term(errors: torch.Tensor, identity_min: torch.Tensor) -> torch.Tensor:
+    """Monodepth2's loss: the mean over batch and pixels of the per-pixel minimum of the
+    reprojection errors (B,S,h,w) and the smallest noisy identity error (B,1,h,w). -> scalar."""
+    return torch.minimum(errors.min(dim=1, keepdim=True).values, identity_min).mean()
 
 
 class DiPEObjective:
@@ -137,9 +282,13 @@ class DiPEObjective:
         self.weights = scale_weights(self.scheme, self.num_scales, method.scale_factor)
         self.masks = tuple(method.masks)
         for name in self.masks:
-            if name not in ("principled", "auto", "min_reprojection", "outlier",
-                            "identity_automask"):
+            if name not in MASK_NAMES:
                 raise ValueError(f"method.masks: unknown mask {name!r}")
+        self.normalisation = str(method.photometric_normalisation)
+        if self.normalisation not in PHOTOMETRIC_NORMALISATIONS:
+            raise ValueError(f"method.photometric_normalisation = {self.normalisation!r}: expected "
+                             f"one of {', '.join(PHOTOMETRIC_NORMALISATIONS)}")
+        self.monodepth2 = "identity_automask" in self.masks
         self.alpha = float(method.alpha)
         self.eta = float(method.photometric_weight)
         self.smoothness_weight = float(method.smoothness_weight)
@@ -172,81 +321,14 @@ class DiPEObjective:
         if K.shape[-2:] != (4, 4):
             raise ValueError(f"K has shape {tuple(K.shape)}: expected (B,4,4)")
 
-    def _scale(self, r: int, target, sources, ids, disp, transforms, K, identity_cache,
-               outlier_enabled: bool, full_shape):
-        """Photometric term of scale ``r``: returns (term, errors, keep, fractions, outlier)."""
-        if self.scheme == "full_resolution":
-            level = 0
-            disp_warp = F.interpolate(disp, size=full_shape, mode="bilinear", align_corners=False)
-        else:
-            level = r
-            disp_warp = disp
-        tgt = target[level]
-        height, width = tgt.shape[-2:]
-        if disp_warp.shape[-2:] != (height, width):
-            raise ValueError(f"scale {r}: disparity {tuple(disp_warp.shape)} does not match the "
-                             f"target image {tuple(tgt.shape)} at pyramid level {level}")
-        K_level = geometry.intrinsics_for_scale(K, full_shape[0], full_shape[1], height, width)
-        inv_K = torch.linalg.inv(K_level)
-        _, depth = geometry.disp_to_depth(disp_warp, self.min_depth, self.max_depth)
-        points = geometry.backproject(depth, inv_K)
-
-        errors, in_box = [], []
-        for sid in ids:
-            proj = geometry.project(points, K_level, transforms[sid], height, width)
-            warped = geometry.sample(sources[sid][level], proj.grid)
-            errors.append(photometric_error(warped, tgt, self.alpha))
-            if "principled" in self.masks:
-                in_box.append(masks.principled_mask(proj.grid, proj.depth))
-        errors = torch.cat(errors, dim=1)  # (B,S,h,w)
-
-        need_identity = "auto" in self.masks or "identity_automask" in self.masks
-        identity = None
-        if need_identity:
-            if level not in identity_cache:
-                with torch.no_grad():
-                    identity_cache[level] = torch.cat(
-                        [photometric_error(sources[sid][level], tgt, self.alpha) for sid in ids], 1)
-            identity = identity_cache[level]
-
-        keep = torch.ones_like(errors, dtype=torch.bool)
-        fractions: dict[str, torch.Tensor] = {}
-        extra_num = extra_den = None
-        for name in self.masks:
-            if name == "principled":
-                m = torch.cat(in_box, dim=1)
-            elif name == "auto":
-                m = masks.auto_mask(errors, identity)
-            elif name == "min_reprojection":
-                m = masks.min_reprojection_mask(errors)
-            elif name == "identity_automask":
-                ia = masks.identity_automask(errors, identity, IDENTITY_NOISE, self.generator)
-                m = ia.mask
-                wins = ia.identity_wins.float()
-                extra_num = (wins * ia.identity_min).sum(dim=(1, 2, 3))
-                extra_den = wins.sum(dim=(1, 2, 3))
-            else:  # outlier: applied below so its statistics are always available
-                continue
-            fractions[name] = _fraction(m)
-            keep = keep & m
-
-        outlier = None
-        if "outlier" in self.masks or r == 0:
-            outlier = masks.outlier_mask(errors, self.outlier_lower, self.outlier_upper)
-            if "outlier" in self.masks:
-                fractions["outlier"] = _fraction(outlier.mask)
-                if outlier_enabled:
-                    keep = keep & outlier.mask
-        fractions["final"] = _fraction(keep)
-
-        keep_f = keep.to(errors.dtype)
-        numerator = (keep_f * errors).sum(dim=(1, 2, 3))
-        denominator = keep_f.sum(dim=(1, 2, 3))
-        if extra_num is not None:
-            numerator = numerator + extra_num
-            denominator = denominator + extra_den
-        term = (numerator / denominator.clamp(min=1.0)).mean()
-        return term, errors, keep, fractions, outlier
+    def photometric_term(self, errors: torch.Tensor, mask: MaskResult) -> torch.Tensor:
+        """``Lp_r`` of one scale from its errors (B,S,h,w) and masks (module docstring)."""
+        if self.monodepth2:
+            return identity_automask_term(errors, mask.identity_min)
+        keep = mask.keep if self.masks else None
+        if self.normalisation == "per_source":
+            return per_source_term(errors, keep)
+        return pooled_term(errors, keep)
 
     # --------------------------------------------------------------------------------------
     def __call__(self, target: Sequence[torch.Tensor], sources: Mapping[Hashable, Sequence[torch.Tensor]],
@@ -255,31 +337,53 @@ class DiPEObjective:
         self._check(target, sources, disparities, transforms, K)
         ids = list(sources.keys())
         full_shape = tuple(target[0].shape[-2:])
-        identity_cache: dict[int, torch.Tensor] = {}
+        stacked_T = torch.stack([transforms[sid] for sid in ids], dim=1)  # (B,S,4,4)
+        need_identity = "auto" in self.masks or self.monodepth2
+        levels: dict[int, tuple[torch.Tensor, torch.Tensor, Optional[torch.Tensor]]] = {}
         terms: dict[str, torch.Tensor] = {}
-        photometric_total = 0.0
-        smoothness_total = 0.0
-        out_errors = out_fractions = out_outlier = None
+        photometric_total = smoothness_total = None
+        out_errors = out_mask = None
         for r in range(self.num_scales):
-            term, errors, _, fractions, outlier = self._scale(
-                r, target, sources, ids, disparities[r], transforms, K, identity_cache,
-                outlier_enabled, full_shape)
+            level = 0 if self.scheme == "full_resolution" else r
+            if level not in levels:  # the stacked sources, K and identity errors of a level
+                level_sources = torch.stack([sources[sid][level] for sid in ids], dim=1)
+                height, width = target[level].shape[-2:]
+                K_level = geometry.intrinsics_for_scale(K, full_shape[0], full_shape[1], height, width)
+                identity = (identity_errors(target[level], level_sources, self.alpha)
+                            if need_identity else None)
+                levels[level] = (level_sources, K_level, identity)
+            level_sources, K_level, identity = levels[level]
+            disp = disparities[r]
+            if level != r:
+                disp = F.interpolate(disp, size=full_shape, mode="bilinear", align_corners=False)
+            if disp.shape[-2:] != target[level].shape[-2:]:
+                raise ValueError(f"scale {r}: disparity {tuple(disp.shape)} does not match the "
+                                 f"target image {tuple(target[level].shape)} at pyramid level {level}")
+            warped = warp_sources(target[level], level_sources, disp, stacked_T, K_level,
+                                  self.min_depth, self.max_depth, self.alpha)
+            mask = combine_masks(warped.errors, warped.grid, identity, self.masks,
+                                 self.outlier_lower, self.outlier_upper, outlier_enabled,
+                                 outlier_stats=r == 0, generator=self.generator)
+            term = self.photometric_term(warped.errors, mask)
             smooth = smoothness_loss(disparities[r], target[r])
-            photometric_total = photometric_total + self.eta * self.weights[r] * term
-            smoothness_total = smoothness_total + self.smoothness_weight * self.smoothness_factor ** r * smooth
+            weighted_term = self.eta * self.weights[r] * term
+            weighted_smooth = self.smoothness_weight * self.smoothness_factor ** r * smooth
+            photometric_total = weighted_term if r == 0 else photometric_total + weighted_term
+            smoothness_total = weighted_smooth if r == 0 else smoothness_total + weighted_smooth
             terms[f"photometric/{r}"] = term.detach()
             terms[f"smoothness/{r}"] = smooth.detach()
             if r == 0:
-                out_errors, out_fractions, out_outlier = errors.detach(), fractions, outlier
+                out_errors, out_mask = warped.errors.detach(), mask
         photometric_total = photometric_total / self.num_scales
         smoothness_total = smoothness_total / self.num_scales
         loss = photometric_total + smoothness_total
         terms["photometric"] = photometric_total.detach()
         terms["smoothness"] = smoothness_total.detach()
         terms["loss"] = loss.detach()
-        return ObjectiveOutput(loss=loss, terms=terms, mask_fraction=out_fractions,
-                               errors=out_errors, bounds=out_outlier.bounds, mu=out_outlier.mu,
-                               sigma=out_outlier.sigma, source_ids=ids)
+        outlier = out_mask.outlier
+        return ObjectiveOutput(loss=loss, terms=terms, mask_fraction=out_mask.fractions,
+                               errors=out_errors, bounds=outlier.bounds, mu=outlier.mu,
+                               sigma=outlier.sigma, source_ids=ids)
 
 
 class OrdinalObjective:

@@ -174,8 +174,9 @@ def test_cli_writes_each_protocol_and_selects_the_checkpoint(world, out, capsys)
         data = _read(cfg, protocol)
         assert data["checkpoint"]["kind"] == "last" and data["checkpoint"]["epoch"] == 2
         assert data["flip_post_process"] is True
-    # no best.pt: the default selection names the missing file
+    # no best.pt: selecting it names the missing file (the default is last.pt)
     argv = ["evaluate", "--params", str(PARAMS), "--profile", "smoke", "--variant", "baseline2",
-            "--protocol", "eigen", *[x for s in sets[:3 + len(TINY_NET)] for x in ("--set", s)]]
+            "--protocol", "eigen", *[x for s in sets[:3 + len(TINY_NET)] for x in ("--set", s)],
+            "--set", "evaluate.checkpoint=best"]
     assert main(argv) == 2
     assert "best.pt" in capsys.readouterr().err

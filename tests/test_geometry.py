@@ -51,7 +51,7 @@ def test_plane_lateral_translation_is_an_exact_pixel_shift():
     # principled box: exactly the pixels whose source lies inside
     from dipe.masks import principled_mask
 
-    inside = principled_mask(proj.grid, proj.depth)[0, 0]
+    inside = principled_mask(proj.grid)[0, 0]
     expected = torch.zeros(h, w, dtype=torch.bool)
     expected[2:, : w - 3] = True
     assert torch.equal(inside, expected)
@@ -110,7 +110,7 @@ def test_point_behind_camera_is_outside_the_principled_mask():
     depth = torch.full((1, 1, h, w), 2.0)
     _, proj = warp(torch.rand(1, 3, h, w), depth, K, translation(0, 0, -3.0))
     assert (proj.depth < 0).all()
-    assert not principled_mask(proj.grid, proj.depth).any()
+    assert not principled_mask(proj.grid).any()  # the clamped depth throws them out
 
 
 # ------------------------------------------------------------------------------------------

@@ -8,19 +8,14 @@ import torch
 from dipe import masks
 
 
-def test_principled_mask_is_the_image_box_and_excludes_points_behind_the_camera():
-    """Source 2x5 pixels: the box is u in [-0.5, 4.5], v in [-0.5, 1.5], i.e. |x| <= 1.25
-    (x = 2u/4 - 1) and |y| <= 2 (y = 2v - 1)."""
-    coords = torch.tensor([[[[0.0, 0.0], [1.25, -2.0], [1.2501, 0.0], [0.5, -2.01]],
-                            [[-1.0, 1.0], [0.3, 0.2], [-1.24, 1.99], [-1.3, 0.0]]]])  # (1,2,4,2)
-    depth = torch.tensor([[[[1.0, 2.0, 3.0, 4.0], [5.0, -1.0, 0.0, 1.0]]]])
-    expected_box = torch.tensor([[[[True, True, False, False], [True, True, True, False]]]])
-    assert torch.equal(masks.principled_mask(coords, source_size=(2, 5)), expected_box)
-    expected = torch.tensor([[[[True, True, False, False], [True, False, False, False]]]])
-    assert torch.equal(masks.principled_mask(coords, depth, source_size=(2, 5)), expected)
-    # the default source size is the target's (here 2x4: |x| <= 1 + 1/3)
-    assert masks.principled_mask(torch.tensor([[[[1.33, 0.0]] * 4] * 2]))[0, 0].all()
-    assert not masks.principled_mask(torch.tensor([[[[1.34, 0.0]] * 4] * 2]))[0, 0].any()
+def test_principled_mask_is_the_authors_box_without_a_depth_test():
+    """|x| <= 1 and |y| <= 1 on the normalised grid (the border pixels' centres), up to the
+    1e-5 rounding tolerance; no depth argument (the authors' mask has no depth test)."""
+    coords = torch.tensor([[[[0.0, 0.0], [1.0, -1.0], [1.00002, 0.0], [0.5, -1.00002]],
+                            [[-1.0, 1.0], [0.3, 0.2], [-0.999, 1.000005], [-1.3, 0.0]]]])  # (1,2,4,2)
+    expected = torch.tensor([[[[True, True, False, False], [True, True, True, False]]]])
+    assert torch.equal(masks.principled_mask(coords), expected)
+    assert masks.BOX_TOLERANCE == 1e-5
 
 
 def test_auto_mask_is_strict_per_source():
@@ -38,13 +33,20 @@ def test_min_reprojection_mask_keeps_every_tied_source():
     assert torch.equal(masks.min_reprojection_mask(errors), expected)
 
 
+def test_min_reprojection_mask_has_the_authors_offset_of_1e7():
+    """``P_s <= min + 1e-7``: a source 5e-8 above the minimum is kept, one 1e-6 above is not
+    (float64, so that the offsets are exact enough to test)."""
+    errors = torch.tensor([[[[0.5, 0.5]], [[0.5 + 5e-8, 0.5 + 1e-6]]]], dtype=torch.float64)
+    expected = torch.tensor([[[[True, True]], [[True, False]]]])
+    assert torch.equal(masks.min_reprojection_mask(errors), expected)
+
+
 def _stack(mu: float, scale: float = 1.0) -> torch.Tensor:
-    """16 values (two sources of 2x4) with mean mu and population std exactly `scale`:
-    deviations (in units of `scale`) -2, +2, four -1, four +1, six 0."""
-    dev = torch.tensor([-2, 2, -1, -1, -1, -1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0], dtype=torch.float32)
-    # shuffle across the two sources so that neither source alone has these statistics
-    order = torch.tensor([0, 2, 3, 4, 5, 6, 10, 11, 1, 7, 8, 9, 12, 13, 14, 15])
-    return (mu + scale * dev[order]).view(1, 2, 2, 4)
+    """9 values (three sources of 1x3) with mean mu and unbiased std (divided by n - 1 = 8)
+    exactly `scale`: deviations (in units of `scale`) four -1, four +1 and one 0."""
+    dev = torch.tensor([-1, -1, -1, 1, 0, 1, 1, -1, 1], dtype=torch.float32)
+    # spread over the three sources so that none alone has these statistics
+    return (mu + scale * dev).view(1, 3, 1, 3)
 
 
 def test_outlier_mask_statistics_over_all_sources_and_strict_bounds():
@@ -55,6 +57,8 @@ def test_outlier_mask_statistics_over_all_sources_and_strict_bounds():
     assert torch.allclose(result.bounds, torch.tensor([[1.0, 2.5], [10.0, 25.0]]))
     # bounds (1, 2.5): mu - sigma = 1 itself is excluded (strict), only the mean survives
     assert torch.equal(result.mask, errors == errors.view(2, -1).mean(1).view(2, 1, 1, 1))
+    # the unbiased σ (the authors' torch default), not the population one (sqrt(8/9))
+    assert result.sigma[0].item() != pytest.approx((8 / 9) ** 0.5)
     assert torch.equal(result.mask[0], result.mask[1])
     # the statistics are not per source map: source 0 alone has another mean
     assert errors[0, 0].mean().item() != pytest.approx(2.0)

@@ -3,7 +3,10 @@
 The example uses pure lateral camera motion, for which the warp is a per-pixel horizontal shift
 ``u_s = u + f_x t_x / D(p)`` (rows stay put), so the direct computation below needs no camera
 matrices: 1-D linear interpolation with border clamping, the masks written out from the paper's
-equations, and the loss of Eq. 10 with the documented normalisation.
+equations as the authors' code (HalleyJiang/DiPE, ``trainer.py: compute_losses``) evaluates them
+(image box ``|x|, |y| <= 1``; minimum reprojection ``P_s <= min + 1e-7``; σ unbiased), and the
+loss of Eq. 10 with the authors' normalisation (each source over the batch, sources summed) or the
+``per_sample_pooled`` option.
 """
 
 from __future__ import annotations
@@ -15,7 +18,8 @@ import torch
 import torch.nn.functional as F
 
 from dipe.config import MethodConfig
-from dipe.objective import DiPEObjective, OrdinalObjective, smoothness_loss
+from dipe import geometry
+from dipe.objective import DiPEObjective, OrdinalObjective, smoothness_loss, warp_sources
 from dipe.photometric import photometric_error
 
 B, H, W = 2, 8, 16
@@ -53,7 +57,7 @@ def shift_warp(source: torch.Tensor, shift: torch.Tensor) -> tuple[torch.Tensor,
     """Sample each row of ``source`` (B,3,h,w) at ``u + shift`` (B,1,h,w), linear, clamped."""
     w = source.shape[-1]
     u = torch.arange(w, dtype=source.dtype).view(1, 1, 1, w) + shift
-    inside = (u >= -0.5) & (u <= w - 0.5)  # the image box: half a pixel beyond the centres
+    inside = (u >= 0) & (u <= w - 1)  # |x| <= 1: between the border pixels' centres
     u = u.clamp(0, w - 1)
     u0 = u.floor().clamp(max=w - 2)
     frac = u - u0
@@ -69,6 +73,42 @@ def direct_smoothness(disp, image):
     iy = (image[..., 1:, :] - image[..., :-1, :]).abs().mean(1, keepdim=True)
     return ((d[..., 1:] - d[..., :-1]).abs() * torch.exp(-ix)).mean() + \
         ((d[..., 1:, :] - d[..., :-1, :]).abs() * torch.exp(-iy)).mean()
+
+
+def authors_masks(cfg: MethodConfig, P, inside, identity, outlier_enabled=True):
+    """The keep mask (B,S,h,w) as the authors' ``compute_losses`` builds it, from errors ``P``,
+    the image-box masks and the identity errors (each (B,S,h,w))."""
+    with torch.no_grad():
+        Pd = P.detach()
+        keep = torch.ones_like(Pd)
+        if "principled" in cfg.masks:
+            keep = keep * inside.float()
+        if "min_reprojection" in cfg.masks:
+            keep = keep * (Pd <= Pd.min(1, keepdim=True).values + 1e-7).float()
+        if "auto" in cfg.masks:
+            keep = keep * (Pd < identity).float()
+        if "outlier" in cfg.masks and outlier_enabled:
+            flat = Pd.reshape(Pd.shape[0], -1)
+            mu = flat.mean(1).view(-1, 1, 1, 1)
+            sigma = flat.std(1, unbiased=True).view(-1, 1, 1, 1)
+            keep = keep * ((Pd > mu - cfg.outlier_lower * sigma)
+                           & (Pd < mu + cfg.outlier_upper * sigma)).float()
+    return keep
+
+
+def authors_term(cfg: MethodConfig, P, keep):
+    """The photometric term of one scale: the authors' (a loop over sources) or the pooled one."""
+    if cfg.photometric_normalisation == "per_sample_pooled":
+        if not cfg.masks:
+            return P.mean()
+        return ((keep * P).sum(dim=(1, 2, 3)) / keep.sum(dim=(1, 2, 3)).clamp(min=1)).mean()
+    term = 0.0
+    for s in range(P.shape[1]):
+        if not cfg.masks:  # the authors' disable_masking: plain means, summed over sources
+            term = term + P[:, s].mean()
+        else:
+            term = term + (keep[:, s] * P[:, s]).sum() / (keep[:, s].sum() + 1e-7)
+    return term
 
 
 def direct_loss(cfg: MethodConfig, target, sources, disps, tx, outlier_enabled=True):
@@ -89,21 +129,8 @@ def direct_loss(cfg: MethodConfig, target, sources, disps, tx, outlier_enabled=T
             inside.append(box)
             identity.append(photometric_error(sources[s][level], tgt))
         P = torch.cat(errors, 1)
-        with torch.no_grad():  # the masks, from the equations
-            Pd = P.detach()
-            keep = torch.ones_like(Pd, dtype=torch.bool)
-            if "principled" in cfg.masks:
-                keep &= torch.cat(inside, 1)
-            if "auto" in cfg.masks:
-                keep &= Pd < torch.cat(identity, 1)
-            if "min_reprojection" in cfg.masks:
-                keep &= Pd <= Pd.min(1, keepdim=True).values
-            if "outlier" in cfg.masks and outlier_enabled:
-                mu = Pd.mean(dim=(1, 2, 3), keepdim=True)
-                sigma = ((Pd - mu) ** 2).mean(dim=(1, 2, 3), keepdim=True).sqrt()
-                keep &= (Pd > mu - cfg.outlier_lower * sigma) & (Pd < mu + cfg.outlier_upper * sigma)
-        kf = keep.float()
-        photo = ((kf * P).sum(dim=(1, 2, 3)) / kf.sum(dim=(1, 2, 3)).clamp(min=1)).mean()
+        keep = authors_masks(cfg, P, torch.cat(inside, 1), torch.cat(identity, 1), outlier_enabled)
+        photo = authors_term(cfg, P, keep)
         w_r = cfg.scale_factor ** r if cfg.multiscale == "weighted" else 1.0
         smooth = direct_smoothness(disps[r], target[r])
         total = total + cfg.photometric_weight * w_r * photo + \
@@ -111,10 +138,11 @@ def direct_loss(cfg: MethodConfig, target, sources, disps, tx, outlier_enabled=T
     return total / cfg.num_scales
 
 
+@pytest.mark.parametrize("normalisation", ["per_source", "per_sample_pooled"])
 @pytest.mark.parametrize("scheme", ["standard", "weighted", "full_resolution"])
 @pytest.mark.parametrize("mask_set", [[], ALL_MASKS, ["principled", "auto", "min_reprojection"]])
-def test_objective_equals_direct_computation(scheme, mask_set):
-    cfg = method(multiscale=scheme, masks=mask_set)
+def test_objective_equals_direct_computation(scheme, mask_set, normalisation):
+    cfg = method(multiscale=scheme, masks=mask_set, photometric_normalisation=normalisation)
     target, sources, disps, transforms, K = make_inputs()
     out = DiPEObjective(cfg)(target, sources, disps, transforms, K)
     expected = direct_loss(cfg, target, sources, disps, TX)
@@ -143,13 +171,31 @@ def test_outlier_warm_up_switch_leaves_the_outlier_mask_out():
     assert torch.allclose(on.bounds, torch.stack([on.mu - on.sigma, on.mu + 0.5 * on.sigma], 1))
 
 
-def test_per_source_normalisation_is_one_masked_mean_over_all_sources():
-    """No masks: the photometric term is the mean over both sources' pixels (not their sum); with
-    minimum reprojection alone it is the mean of the per-pixel minimum."""
+def test_per_source_normalisation_sums_the_sources_batch_wide_masked_means():
+    """The authors' normalisation: with no mask the term is the SUM over the two sources of each
+    source's mean (twice the mean over both); with minimum reprojection alone it is, per source,
+    the sum of its kept errors over the whole batch divided by its kept count (+1e-7), summed."""
     target, sources, disps, transforms, K = make_inputs(2)
     plain = DiPEObjective(method(masks=[]))(target, sources, disps, transforms, K)
-    assert plain.terms["photometric/0"].item() == pytest.approx(plain.errors.mean().item(), rel=1e-6)
+    P = plain.errors
+    assert plain.terms["photometric/0"].item() == pytest.approx(2 * P.mean().item(), rel=1e-6)
     minrep = DiPEObjective(method(masks=["min_reprojection"]))(target, sources, disps, transforms, K)
+    P = minrep.errors
+    wins0 = P[:, 0] <= P[:, 1] + 1e-7  # two sources: source 0 is kept where it is the minimum
+    wins1 = P[:, 1] <= P[:, 0] + 1e-7
+    expected = P[:, 0][wins0].sum() / wins0.sum() + P[:, 1][wins1].sum() / wins1.sum()
+    assert minrep.terms["photometric/0"].item() == pytest.approx(expected.item(), rel=1e-6)
+
+
+def test_per_sample_pooled_normalisation_is_one_masked_mean_over_all_sources():
+    """The option: no masks -> the mean over both sources' pixels; minimum reprojection alone ->
+    the mean of the per-pixel minimum (ties have measure zero here)."""
+    target, sources, disps, transforms, K = make_inputs(2)
+    pooled = dict(photometric_normalisation="per_sample_pooled")
+    plain = DiPEObjective(method(masks=[], **pooled))(target, sources, disps, transforms, K)
+    assert plain.terms["photometric/0"].item() == pytest.approx(plain.errors.mean().item(), rel=1e-6)
+    minrep = DiPEObjective(method(masks=["min_reprojection"], **pooled))(
+        target, sources, disps, transforms, K)
     per_pixel_min = minrep.errors.min(1).values.mean()
     assert minrep.terms["photometric/0"].item() == pytest.approx(per_pixel_min.item(), rel=1e-6)
 
@@ -169,8 +215,9 @@ def test_weighted_scheme_weights_scales_by_f_to_the_r():
 
 
 def test_all_masked_sample_gives_finite_loss_and_no_photometric_gradient():
-    """Sample 0 moves so far that every pixel leaves the source image (principled mask empty);
-    its photometric term is 0 by definition and the batch term is sample 1's term / B."""
+    """Sample 0 moves so far that every pixel leaves the source image (principled mask empty): it
+    sends no photometric gradient; the authors' batch-wide count makes the term sample 1's own
+    term (the pooled option: sample 1's term / B)."""
     tx = {1: torch.tensor([1e4, 0.2])}
     target, sources, disps, transforms, K = make_inputs(4, tx=tx)
     cfg = method(masks=["principled"], smoothness_weight=0.0)
@@ -182,6 +229,12 @@ def test_all_masked_sample_gives_finite_loss_and_no_photometric_gradient():
     assert all(g[1].abs().max() > 0 for g in grads)
     single = DiPEObjective(cfg)([t[1:] for t in target], {1: [s[1:] for s in sources[1]]},
                                 [d[1:] for d in disps], {1: transforms[1][1:]}, K[1:])
+    assert out.terms["photometric/0"].item() == pytest.approx(single.terms["photometric/0"].item())
+    pooled = method(masks=["principled"], smoothness_weight=0.0,
+                    photometric_normalisation="per_sample_pooled")
+    out = DiPEObjective(pooled)(target, sources, disps, transforms, K)
+    single = DiPEObjective(pooled)([t[1:] for t in target], {1: [s[1:] for s in sources[1]]},
+                                   [d[1:] for d in disps], {1: transforms[1][1:]}, K[1:])
     assert out.terms["photometric/0"].item() == pytest.approx(single.terms["photometric/0"].item() / 2)
     # everything masked in every sample: photometric 0, loss = smoothness only
     tx = {1: torch.tensor([1e4, 1e4])}
@@ -192,17 +245,71 @@ def test_all_masked_sample_gives_finite_loss_and_no_photometric_gradient():
 
 
 def test_identity_automask_is_monodepth2s_mean_of_the_per_pixel_minimum():
+    """Monodepth2's loss: the mean of the per-pixel minimum over the noisy identity errors and the
+    reprojection errors; the noise is the generator's first draw (scale 0 comes first)."""
     target, sources, disps, transforms, K = make_inputs(5)
     cfg = method(masks=["identity_automask", "min_reprojection"], multiscale="full_resolution")
     out = DiPEObjective(cfg, generator=torch.Generator().manual_seed(0))(
         target, sources, disps, transforms, K)
     identity = torch.cat([photometric_error(sources[s][0], target[0]) for s in (-1, 1)], 1)
+    identity = identity + 1e-5 * torch.randn(identity.shape, generator=torch.Generator().manual_seed(0))
     joined = torch.cat([identity, out.errors], 1)
     monodepth2 = joined.min(1).values.mean()
-    assert out.terms["photometric/0"].item() == pytest.approx(monodepth2.item(), abs=1e-4)
+    assert out.terms["photometric/0"].item() == pytest.approx(monodepth2.item(), rel=1e-6)
     wins = (out.errors.min(1).values < identity.min(1).values).float().mean()
     assert out.mask_fraction["identity_automask"].item() > 0
-    assert out.mask_fraction["final"].item() == pytest.approx(wins.item() / 2, abs=0.01)
+    assert out.mask_fraction["final"].item() == pytest.approx(wins.item() / 2, abs=1e-6)
+
+
+ROWS = {  # the rows of Table III the test below covers, as params.yaml defines them
+    "baseline1": dict(multiscale="standard", masks=[]),
+    "baseline2": dict(multiscale="standard", masks=["principled", "auto", "min_reprojection"]),
+    "dipe": dict(multiscale="weighted", masks=ALL_MASKS),
+    "baseline2_fullres": dict(multiscale="full_resolution",
+                              masks=["principled", "auto", "min_reprojection"]),
+    "baseline2_fullres_outlier": dict(multiscale="full_resolution", masks=ALL_MASKS),
+}
+
+
+@pytest.mark.parametrize("row", sorted(ROWS))
+def test_loss_is_the_authors_formula_on_the_objectives_own_error_maps(row):
+    """The objective's loss equals the authors' ``compute_losses`` written out here (a loop over
+    sources: mask = box * (P <= min + 1e-7) * (P < identity) * outlier(unbiased σ); per source
+    Σ M P / (Σ M + 1e-7) over the batch, summed over sources, times f^r; plain means without
+    masks; smoothness / 2^r; everything / num_scales), evaluated on the error maps and sampling
+    grids of the objective's own warp (``warp_sources``) at every scale."""
+    cfg = method(num_scales=2, **ROWS[row])
+    target, sources, disps, transforms, K = make_inputs(8)
+    out = DiPEObjective(cfg)(target, sources, disps, transforms, K)
+    stacked_T = torch.stack([transforms[-1], transforms[1]], 1)
+    total = 0.0
+    for r in range(cfg.num_scales):
+        level = 0 if cfg.multiscale == "full_resolution" else r
+        disp = disps[r] if level == r else F.interpolate(disps[r], size=(H, W), mode="bilinear",
+                                                         align_corners=False)
+        h, w = target[level].shape[-2:]
+        K_level = geometry.intrinsics_for_scale(K, H, W, h, w)
+        srcs = torch.stack([sources[-1][level], sources[1][level]], 1)
+        warped = warp_sources(target[level], srcs, disp, stacked_T, K_level, cfg.min_depth,
+                              cfg.max_depth, cfg.alpha)
+        P = warped.errors
+        inside = (warped.grid.abs() <= 1 + 1e-5).all(-1)
+        identity = torch.cat([photometric_error(sources[s][level], target[level]) for s in (-1, 1)], 1)
+        keep = authors_masks(cfg, P, inside, identity)
+        rate = cfg.scale_factor if cfg.multiscale == "weighted" else 1.0
+        loss = 0.0
+        for s in range(2):
+            if not cfg.masks:
+                loss = loss + P[:, s].mean() * rate ** level
+            else:
+                loss = loss + (keep[:, s] * P[:, s]).sum() / (keep[:, s].sum() + 1e-7) * rate ** level
+        loss = loss + cfg.smoothness_weight * direct_smoothness(disps[r], target[r]) / 2 ** r
+        total = total + loss
+    total = total / cfg.num_scales
+    assert out.loss.item() == pytest.approx(total.item(), rel=1e-6)
+    assert torch.equal(out.errors, warp_sources(
+        target[0], torch.stack([sources[-1][0], sources[1][0]], 1),
+        disps[0], stacked_T, K, cfg.min_depth, cfg.max_depth, cfg.alpha).errors.detach())
 
 
 def test_stereo_source_uses_the_same_warping():

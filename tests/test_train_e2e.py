@@ -183,6 +183,16 @@ def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world
     assert json.loads((run / "done.json").read_text())["resumed_from_epoch"] == 1
 
 
+def test_corrupt_last_checkpoint_met_when_resuming_is_one_line_exit_2(smoke_world, tmp_path,
+                                                                     capsys):
+    run = _run_dir(tmp_path, "dipe")
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "last.pt").write_bytes(b"PK\x03\x04 cut short")
+    assert cli_main(_args("dipe", smoke_world, tmp_path, "train.epochs=1")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "last.pt" in err[0] and "--restart" in err[0], err
+
+
 def test_torchrun_two_gloo_ranks_train_a_smoke_variant_on_the_cpu(smoke_world, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "LOCAL_RANK")}
     env["CUDA_VISIBLE_DEVICES"] = ""
@@ -193,6 +203,15 @@ def test_torchrun_two_gloo_ranks_train_a_smoke_variant_on_the_cpu(smoke_world, t
     assert proc.returncode == 0, proc.stderr[-3000:]
     run = _run_dir(tmp_path, "dipe")
     done = json.loads((run / "done.json").read_text())
-    assert done["world_size"] == 2 and done["replicas_in_sync"] and done["steps"] == 2
-    assert load_checkpoint(run / "checkpoints" / "last.pt")["world_size"] == 2
+    assert done["world_size"] == 2 and done["steps"] == 2
+    last = load_checkpoint(run / "checkpoints" / "last.pt")
+    assert last["world_size"] == 2
+    # what rank 0 saved are the weights rank 1 ended with: the float64 sum of the saved
+    # parameters (not the BatchNorm buffers, which each rank updates from its own batch) against
+    # the checksums both ranks reported at the end
+    saved = sum(float(v.double().sum()) for name in ("depth", "pose") for k, v in last[name].items()
+                if not k.endswith(("running_mean", "running_var", "num_batches_tracked")))
+    assert len(done["replica_checksums"]) == 2
+    assert done["replica_checksums"][1] == pytest.approx(saved, rel=1e-9)
+    assert done["replica_checksums"][0] == pytest.approx(saved, rel=1e-9)
     assert [s for s, _ in _curve(run, "train/loss")] == [1, 2]  # rank 0 logs, once

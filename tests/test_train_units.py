@@ -20,7 +20,9 @@ from dipe.train import NonFiniteLossError, RunConflictError, train
 from dipe.train.guards import first_non_finite
 from dipe.train.logger import truncate_curves
 from dipe.train.sampling import epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate, snapshot_epochs, steps_per_epoch
+from dipe.config import ConfigError
+from dipe.errors import CheckpointError
+from dipe.train.schedule import learning_rate, per_rank_batch, snapshot_epochs, steps_per_epoch
 from dipe.train.state import capture_rng, config_differences, restore_rng, run_identity
 from dipe.train.tasks import TrainingModule
 from dipe.train.validate import collate, image_depth_errors
@@ -47,6 +49,34 @@ def test_steps_per_epoch_one_pass_or_fixed():
         steps_per_epoch(TrainConfig(), 7, 8)
     with pytest.raises(ValueError, match="empty"):
         steps_per_epoch(TrainConfig(), 0, 8)
+
+
+def test_monodepth2_rows_step_at_epoch_15_of_20_scaled_to_every_profile():
+    """Monodepth2's schedule (lr x0.1 after epoch 15 of 20) is data: lr_milestone_fractions
+    [0.75] in the variants' train block, floor(0.75 * epochs) on each profile."""
+    for variant in ("monodepth2_m", "monodepth2_s", "benchmark_monodepth2", "cs_monodepth2"):
+        expected = {"paper": [15], "mini": [3], "smoke": [1]}  # 20, 4 and 2 epochs
+        for profile, milestones in expected.items():
+            cfg = load_config(variant, profile, (), REPO / "params.yaml")
+            assert cfg.train.lr_milestones == milestones and cfg.train.lr_gamma == 0.1, (variant, profile)
+    paper = load_config("monodepth2_m", "paper", (), REPO / "params.yaml").train
+    rates = [learning_rate(paper, e) for e in range(20)]
+    assert rates[:15] == [1e-4] * 15 and rates[15:] == pytest.approx([1e-5] * 5)
+    dipe = load_config("dipe", "paper", (), REPO / "params.yaml").train
+    assert dipe.lr_milestones == [15, 18] and dipe.lr_gamma == 0.2  # the DiPE authors' own
+    with pytest.raises(ConfigError, match="lr_milestone_fractions"):
+        load_config("dipe", "smoke", ["train.lr_milestone_fractions=[0.9, 0.5]"], REPO / "params.yaml")
+
+
+def test_evaluation_uses_the_last_checkpoint_by_default():
+    assert load_config("dipe", "mini", (), REPO / "params.yaml").evaluate.checkpoint == "last"
+
+
+def test_the_configured_batch_is_the_global_batch_under_torchrun():
+    assert per_rank_batch(16, 1) == 16
+    assert per_rank_batch(16, 4) == 4 and per_rank_batch(12, 2) == 6
+    with pytest.raises(ConfigError, match="batch of 16 .* among 3 ranks"):
+        per_rank_batch(16, 3)
 
 
 def test_snapshot_epochs_scale_the_papers_epoch_2_of_20():
@@ -141,15 +171,36 @@ def test_image_depth_errors_median_scaling_and_range():
     gt[0, :2] = 10.0
     gt[0, 2, :3] = 100.0  # beyond 80 m: ignored
     pred = torch.full((1, 2, 3), 5.0)  # half the depth everywhere, half the resolution
-    scaled = image_depth_errors(gt, pred, median_scaling=True)
+    scaled = image_depth_errors(gt, pred, median_scaling=True, crop=False)
     assert scaled["abs_rel"] == pytest.approx(0.0) and scaled["a1"] == 1.0
-    raw = image_depth_errors(gt, pred, median_scaling=False)
+    raw = image_depth_errors(gt, pred, median_scaling=False, crop=False)
     assert raw["abs_rel"] == pytest.approx(0.5)  # |10 - 5| / 10
     assert raw["rmse"] == pytest.approx(5.0)
     assert raw["sq_rel"] == pytest.approx(2.5)  # 25 / 10
     assert raw["rmse_log"] == pytest.approx(np.log(2))
     assert raw["a1"] == 0.0 and raw["a3"] == 0.0  # ratio 2 > 1.25^3
-    assert image_depth_errors(torch.zeros(1, 4, 6), pred, True) is None
+    assert image_depth_errors(torch.zeros(1, 4, 6), pred, True, crop=False) is None
+
+
+def test_image_depth_errors_follow_the_evaluators_eigen_rules():
+    """On 100x100: the Garg/Eigen crop keeps rows 40:99 and columns 3:96 (int(0.40810811 * 100)
+    ...); the range is open at 80 m (the evaluator's ``gt < max_depth``); the prediction is
+    resized through its disparity."""
+    gt = torch.full((1, 100, 100), 10.0)
+    gt[0, :40] = 20.0  # above the crop: ignored
+    gt[0, 50, 50] = 80.0  # at max_depth: excluded (open interval)
+    pred = torch.full((1, 50, 50), 10.0)
+    pred[0, :19] = 1.0  # affects rows 0..38 after resizing: outside the crop
+    errors = image_depth_errors(gt, pred, median_scaling=False)  # crop by default
+    assert errors["abs_rel"] == pytest.approx(0.0, abs=1e-6)
+    uncropped = image_depth_errors(gt, pred, median_scaling=False, crop=False)
+    assert uncropped["abs_rel"] > 0.1
+    # through disparity: 1/mean(1/d) between the two halves of a 2-pixel prediction
+    two = torch.tensor([[[2.0, 4.0]]])
+    from dipe.evaluate.eigen import resize_prediction
+    assert image_depth_errors(torch.full((1, 1, 3), 8 / 3), two, False, crop=False)["abs_rel"] == \
+        pytest.approx(np.mean(np.abs(resize_prediction(np.array([[2.0, 4.0]]), (1, 3)) - 8 / 3)
+                              / (8 / 3)), rel=1e-6)
 
 
 def test_collate_keeps_differently_sized_ground_truth_as_a_list():
@@ -341,7 +392,8 @@ train(load_config("dipe", "smoke", sys.argv[1:], {params!r}))
 
 def test_two_ddp_ranks_with_half_batches_equal_one_process_with_the_whole(stand_ins, tmp_path,
                                                                          monkeypatch):
-    """Sharding + gradient averaging: 2 gloo ranks x batch 2 take the same steps as 1 x batch 4."""
+    """Sharding + gradient averaging: 2 gloo ranks sharing the global batch of 4 (2 each) take
+    the same steps as 1 process with the whole batch of 4."""
     import os
     import subprocess
     import sys
@@ -352,7 +404,7 @@ def test_two_ddp_ranks_with_half_batches_equal_one_process_with_the_whole(stand_
     script = tmp_path / "ddp.py"
     script.write_text(DDP_SCRIPT.format(tests=str(REPO / "tests"), params=str(REPO / "params.yaml")))
     env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "LOCAL_RANK")}
-    args = [*common, "train.batch_size=2", "train.outlier_warmup_steps=4",
+    args = [*common, "train.batch_size=4", "train.outlier_warmup_steps=4",  # the global batch
             "train.lr_milestones=[2]", f"paths.runs={tmp_path / 'ddp'}"]
     proc = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone",
                            "--nproc_per_node", "2", str(script), *args],
@@ -364,3 +416,28 @@ def test_two_ddp_ranks_with_half_batches_equal_one_process_with_the_whole(stand_
     assert a["step"] == b["step"] == 6 and b["world_size"] == 2
     for key in a["depth"]:
         torch.testing.assert_close(a["depth"][key], b["depth"][key], rtol=1e-5, atol=1e-6)
+
+
+def test_validation_that_cannot_read_depth_ground_truth_is_an_error(monkeypatch):
+    """A dataset with depth ground truth whose validation GT is unreadable stops the run with the
+    reader's error; only KITTI odometry (no GT) validates without depth (and selects by loss)."""
+    import dipe.data
+    from dipe.data.errors import DataError
+
+    calls = []
+
+    class _Unreadable:
+        def __getitem__(self, i):
+            raise DataError("val/0000.png: no such depth file")
+
+    def build_dataset(cfg, split, augment=True, with_depth=False):
+        calls.append((split, with_depth))
+        return _Unreadable() if with_depth else object()
+
+    monkeypatch.setattr(dipe.data, "build_dataset", build_dataset)
+    with pytest.raises(DataError, match="no such depth file"):
+        loop._datasets(load_config("dipe", "smoke", (), REPO / "params.yaml"))
+    assert calls == [("train", False), ("val", True)]  # no second try without depth
+    calls.clear()
+    loop._datasets(load_config("odom_dipe_2", "smoke", (), REPO / "params.yaml"))
+    assert calls == [("train", False), ("val", False)]

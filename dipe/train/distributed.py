@@ -55,6 +55,16 @@ class DistContext:
         dist.all_reduce(value, op=dist.ReduceOp.MAX)
         return abs(value[0].item() + value[1].item()) <= 1e-9 * max(1.0, abs(total))
 
+    def gather_checksums(self, tensors: Iterable[torch.Tensor]) -> list[float]:
+        """The float64 sum of ``tensors`` on every rank, in rank order (one entry without DDP)."""
+        total = torch.tensor([sum(float(t.detach().double().sum()) for t in tensors)],
+                             dtype=torch.float64, device=self._comm_device())
+        if not self.distributed:
+            return [float(total.item())]
+        gathered = [torch.zeros_like(total) for _ in range(self.world_size)]
+        dist.all_gather(gathered, total)
+        return [float(t.item()) for t in gathered]
+
     def _comm_device(self) -> torch.device:
         return self.device if self.device.type == "cuda" else torch.device("cpu")
 

@@ -31,13 +31,15 @@ from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
 from dipe.config import Config, load_config, to_dict
+from dipe.data import worker_init_fn
+from dipe.errors import CheckpointError
 from dipe.io import atomic_write_bytes, atomic_write_json, load_checkpoint, read_json
 from dipe.train import state as run_state
 from dipe.train.distributed import DistContext, cpu_threads, init_distributed
 from dipe.train.guards import NonFiniteLossError, first_non_finite
 from dipe.train.logger import NullLogger, RunLogger
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate, snapshot_epochs, steps_per_epoch
+from dipe.train.schedule import learning_rate, per_rank_batch, snapshot_epochs, steps_per_epoch
 from dipe.train.snapshots import photometric_snapshot, save_snapshot
 from dipe.train.tasks import TrainingModule, build_training_module, to_device
 from dipe.train.validate import collate, validate
@@ -70,6 +72,8 @@ class RunResult:
     resumed_from_epoch: int | None = None
     skipped: bool = False  # True: the run was finished already and was not retrained
     replicas_in_sync: bool = True  # DDP: the ranks' weights agreed at the end
+    # float64 sum of the trained weights on every rank, gathered at the end (rank order)
+    replica_checksums: list[float] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -128,30 +132,23 @@ def _configure_determinism(cfg: Config, ctx: DistContext) -> None:
         torch.backends.cudnn.benchmark = not cfg.train.deterministic
 
 
+DATASETS_WITHOUT_DEPTH = ("kitti_odometry",)
+"""Datasets whose validation split has no depth ground truth: their runs select by the loss."""
+
+
 def _datasets(cfg: Config) -> tuple[Any, Any]:
     """The training split (augmented as the config says) and the validation split (plain, with
     depth ground truth where the dataset has it: KITTI odometry has none, and its runs are
-    selected by the validation loss) from ``dipe.data``."""
+    selected by the validation loss) from ``dipe.data``. Validation ground truth that a dataset
+    should have but cannot be read is the reader's error (no switch to selecting by loss)."""
     from dipe.data import build_dataset
-    from dipe.data.errors import DataError
 
+    with_depth = cfg.method.dataset not in DATASETS_WITHOUT_DEPTH
     train_set = build_dataset(cfg, "train")
-    val_set = build_dataset(cfg, "val", augment=False, with_depth=True)
-    try:
-        val_set[0]
-    except DataError as err:
-        tqdm.write(f"[train {cfg.profile}/{cfg.variant}] validation without depth metrics: {err}")
-        val_set = build_dataset(cfg, "val", augment=False, with_depth=False)
+    val_set = build_dataset(cfg, "val", augment=False, with_depth=with_depth)
+    if with_depth:
+        val_set[0]  # reads the first sample's ground truth now: a missing file fails here
     return train_set, val_set
-
-
-def _worker_init() -> Any:
-    """The readers' DataLoader ``worker_init_fn`` (thread limits, numpy seeded per worker)."""
-    try:
-        from dipe.data import worker_init_fn
-    except ImportError:
-        return None
-    return worker_init_fn
 
 
 def _seed_everything(seed: int) -> None:
@@ -221,7 +218,12 @@ class _Run:
             return RunResult.from_json(done, skipped=True, seconds=time.perf_counter() - self.started)
         checkpoint = None
         if self.paths["last"].is_file():
-            checkpoint = load_checkpoint(self.paths["last"])
+            try:
+                checkpoint = load_checkpoint(self.paths["last"])
+            except CheckpointError as err:
+                raise CheckpointError(
+                    f"cannot resume {self.cfg.profile}/{self.cfg.variant}: {err} (--restart "
+                    "discards the run folder and trains again)") from None
             self._check_identity(checkpoint.get("config", {}), self.paths["last"])
         self._build()
         if checkpoint is not None:
@@ -254,7 +256,7 @@ class _Run:
         if not 0 <= cfg.train.snapshot_index < len(self.val_set):
             raise ValueError(f"train.snapshot_index = {cfg.train.snapshot_index}: the validation "
                              f"split has {len(self.val_set)} samples")
-        self.batch_size = cfg.batch_size
+        self.batch_size = per_rank_batch(cfg.batch_size, ctx.world_size)  # cfg's is the global batch
         self.steps = steps_per_epoch(cfg.train, len(self.train_set), self.batch_size, ctx.world_size)
         self.due_snapshots = set(snapshot_epochs(cfg.train)) if self.module.photometric else set()
         self.start_epoch, self.step = 0, 0
@@ -294,7 +296,7 @@ class _Run:
         subset = validation_indices(len(self.val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
         self.val_loader = DataLoader(Subset(self.val_set, subset), batch_size=self.batch_size,
                                      shuffle=False, num_workers=cfg.data.num_workers,
-                                     collate_fn=collate, worker_init_fn=_worker_init())
+                                     collate_fn=collate, worker_init_fn=worker_init_fn)
         self.snapshot_batch = to_device(collate([self.val_set[cfg.train.snapshot_index]]), ctx.device)
         outlier = "outlier" in cfg.method.masks and cfg.train.outlier_warmup_steps > 0
         if outlier and self.step < cfg.train.outlier_warmup_steps:
@@ -306,7 +308,7 @@ class _Run:
         return validate(self.module, self.val_loader, self.ctx.device,
                         median_scaling=cfg.method.supervision == "mono",
                         min_depth=cfg.evaluate.min_depth, max_depth=cfg.evaluate.max_depth,
-                        total=len(self.val_loader), progress=self.ctx.is_main)
+                        crop=cfg.method.dataset != "cityscapes", total=len(self.val_loader), progress=self.ctx.is_main)
 
     def _snapshot(self, epoch: int) -> None:
         if epoch in self.due_snapshots:
@@ -335,7 +337,7 @@ class _Run:
             drop_last=True, num_workers=cfg.data.num_workers, collate_fn=collate,
             generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed, epoch,
                                                                  ctx.rank)),
-            pin_memory=ctx.device.type == "cuda", worker_init_fn=_worker_init())
+            pin_memory=ctx.device.type == "cuda", worker_init_fn=worker_init_fn)
         outlier_used = "outlier" in cfg.method.masks
         warmup = cfg.train.outlier_warmup_steps
         self.network.train()
@@ -404,6 +406,7 @@ class _Run:
 
     def _finish(self, resumed_from: int | None) -> RunResult:
         """Check the replicas agree, write ``done.json`` (rank 0), return the result."""
+        checksums = self.ctx.gather_checksums(self.parameters)
         in_sync = self.ctx.same_on_all_ranks(self.parameters)
         if not in_sync:
             raise RuntimeError("the DDP replicas' weights differ after training")
@@ -418,7 +421,7 @@ class _Run:
                                 else float("nan")),
             peak_memory_mb=_peak_memory_mb(self.ctx.device),
             seconds=time.perf_counter() - self.started, resumed_from_epoch=resumed_from,
-            replicas_in_sync=in_sync)
+            replicas_in_sync=in_sync, replica_checksums=checksums)
         if self.ctx.is_main:
             atomic_write_json(self.paths["done"], {**result.to_json(), "config": to_dict(cfg)})
             self._say(f"done in {result.seconds:.1f} s: best epoch {result.best_epoch} "

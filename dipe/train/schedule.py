@@ -7,9 +7,9 @@ epochs 15 and 18 of 20); being a pure function, a resumed run needs no scheduler
 
 from __future__ import annotations
 
-from dipe.config import TrainConfig
+from dipe.config import ConfigError, TrainConfig
 
-__all__ = ["learning_rate", "steps_per_epoch", "snapshot_epochs"]
+__all__ = ["learning_rate", "per_rank_batch", "steps_per_epoch", "snapshot_epochs"]
 
 
 def learning_rate(train: TrainConfig, epoch: int) -> float:
@@ -19,6 +19,19 @@ def learning_rate(train: TrainConfig, epoch: int) -> float:
         raise ValueError(f"epoch = {epoch}: must be >= 0")
     passed = sum(1 for m in train.lr_milestones if epoch >= m)
     return train.learning_rate * train.lr_gamma ** passed
+
+
+def per_rank_batch(global_batch: int, world_size: int) -> int:
+    """Each rank's batch: ``train.batch_size`` (or ``batch_size_full_resolution``) is the global
+    batch of one optimisation step, shared by the ``world_size`` ranks of ``torchrun`` (so a
+    multi-GPU run is the paper's experiment). An error when it does not divide."""
+    if world_size < 1:
+        raise ValueError(f"world size {world_size}: must be >= 1")
+    if global_batch % world_size:
+        raise ConfigError(f"a batch of {global_batch} (train.batch_size, or batch_size_full_resolution "
+                          f"for that scheme: the global batch) does not divide among {world_size} "
+                          f"ranks; choose a multiple of {world_size}")
+    return global_batch // world_size
 
 
 def steps_per_epoch(train: TrainConfig, num_samples: int, batch_size: int, world_size: int = 1,

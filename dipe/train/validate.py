@@ -2,11 +2,13 @@
 and the curves; where the split has no depth ground truth (KITTI odometry), the objective's loss
 there instead.
 
-Metrics follow the Eigen protocol's rules without its crop: the prediction is resized to the
-ground truth's size, only pixels with GT in (min_depth, max_depth] count, monocular predictions are
-median-scaled per image (stereo and depth-supervised ones are metric already), predictions are
-clamped to [min_depth, max_depth], and the per-image metrics (``dipe.metrics.depth_errors``, the
-evaluator's) are averaged over images.
+Metrics follow the evaluator's Eigen rules, imported from it (``dipe.evaluate.eigen`` and
+``dipe.metrics``), not re-implemented: the prediction is resized to the ground truth's size through
+its disparity, pixels count where ``min_depth < gt < max_depth`` (``evaluate.min_depth``,
+``evaluate.max_depth``: 1e-3 and 80 m) inside the Garg/Eigen crop (KITTI; the Cityscapes
+evaluation has no crop), monocular predictions are median-scaled per image (stereo and
+depth-supervised ones are metric already), then clamped to [min_depth, max_depth]; the per-image
+metrics are averaged over images.
 """
 
 from __future__ import annotations
@@ -37,28 +39,29 @@ def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scaling: bool,
-                       min_depth: float = 1e-3, max_depth: float = 80.0) -> dict[str, float] | None:
-    """Metrics of one image: ``depth_gt`` (H0,W0) metres (0 = none), ``pred`` (H,W) at network
-    resolution (resized here). None when the image has no valid ground truth."""
-    gt = depth_gt.reshape(depth_gt.shape[-2:]).float()
-    pred = F.interpolate(pred.reshape(1, 1, *pred.shape[-2:]).float(), size=gt.shape,
-                         mode="bilinear", align_corners=False)[0, 0]
-    valid = (gt > min_depth) & (gt <= max_depth)
-    if not bool(valid.any()):
-        return None
+                       min_depth: float = 1e-3, max_depth: float = 80.0,
+                       crop: bool = True) -> dict[str, float] | None:
+    """Metrics of one image by the evaluator's Eigen rules: ``depth_gt`` (H0,W0) metres (0 =
+    none), ``pred`` (H,W) depth at network resolution (resized here). None when the image has no
+    valid ground truth."""
+    from dipe.evaluate.eigen import median_ratio, resize_prediction, scale_and_clamp, valid_mask
     from dipe.metrics import depth_errors
 
-    g = gt[valid].double().cpu().numpy()
-    p = pred[valid].double().cpu().numpy()
-    if median_scaling:
-        p = p * (np.median(g) / max(np.median(p), 1e-12))
-    return depth_errors(g, np.clip(p, min_depth, max_depth))
+    gt = depth_gt.reshape(depth_gt.shape[-2:]).double().cpu().numpy()
+    depth = resize_prediction(pred.reshape(pred.shape[-2:]).float().cpu().numpy(), gt.shape)
+    valid = valid_mask(gt, min_depth, max_depth, crop=crop)
+    if not valid.any():
+        return None
+    g, p = gt[valid], depth[valid].astype(np.float64)
+    scale = median_ratio(g, p) if median_scaling else 1.0
+    return depth_errors(g, scale_and_clamp(p, scale, min_depth, max_depth))
 
 
 @torch.no_grad()
 def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.device, *,
              median_scaling: bool, min_depth: float = 1e-3, max_depth: float = 80.0,
-             total: int | None = None, progress: bool = True) -> dict[str, float]:
+             crop: bool = True, total: int | None = None,
+             progress: bool = True) -> dict[str, float]:
     """Mean depth metrics over ``batches`` (collated validation items with ``"depth_gt"``, list or
     (B,1,H0,W0)), or the mean objective ``"loss"`` where items have no ``"depth_gt"``.
     ``module`` is the unwrapped training module; it is put in eval mode and back in train mode
@@ -81,7 +84,7 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
             pred = module.depth.predict_depth(batch["color_aug"][:, 0])
             for b in range(n):
                 errors = image_depth_errors(batch["depth_gt"][b], pred[b], median_scaling,
-                                            min_depth, max_depth)
+                                            min_depth, max_depth, crop)
                 if errors is None:
                     continue
                 images += 1
