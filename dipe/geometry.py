@@ -10,12 +10,14 @@ Conventions (every module that builds intrinsics or samples images must agree wi
   ``y = 2v/(H-1) - 1`` (so -1 and +1 are the centres of the first and last pixels) for
   ``grid_sample(..., align_corners=True)``; :func:`sample` does exactly that, bilinear, with
   border padding.
-- **Resizing.** An image resized by ``s_x = W'/W`` (half-pixel convention, as ``cv2.resize`` and
-  ``F.interpolate(..., align_corners=False)`` do) has ``f_x' = s_x f_x`` and
-  ``c_x' = s_x (c_x + 0.5) - 0.5`` (:func:`scale_intrinsics`).
-- **Horizontal flip.** ``u' = W - 1 - u``, so ``c_x' = W - 1 - c_x`` and the camera's x axis
-  flips (:func:`flip_intrinsics`). (In normalised intrinsics, ``c_x/W``, this is the paper's
-  ``1 - c_x`` up to the half-pixel convention.)
+- **Intrinsics at a size, and flips (the authors' / Monodepth2's convention, the only one used).**
+  Intrinsics are held normalised (first row divided by the image width, second by its height);
+  the pixel intrinsics of an image or pyramid level of size ``W x H`` are the normalised ones
+  times ``W`` and ``H`` (``f_x = f_x^n W``, ``c_x = c_x^n W``; no half-pixel term), so a level
+  ``W' x H'`` of an image ``W x H`` has ``K' = K`` with rows scaled by ``W'/W`` and ``H'/H``
+  (:func:`scale_intrinsics`, :func:`intrinsics_for_scale`). A horizontal flip maps the normalised
+  ``c_x^n -> 1 - c_x^n`` (``dipe.data.augment.flip_intrinsics``), i.e. ``c_x -> W - c_x`` in
+  pixels: one pixel off the exact mirror of pixel centres (``W - 1 - c_x``), as in the authors' code.
 - **Poses.** ``T_{t->s}`` maps points in the target camera's frame to the source camera's frame.
 
 Depth and disparity: the depth network's sigmoid output ``σ`` becomes a disparity
@@ -52,7 +54,6 @@ __all__ = [
     "sample",
     "scale_intrinsics",
     "intrinsics_for_scale",
-    "flip_intrinsics",
     "sid_edges",
     "sid_thresholds",
     "depth_to_ordinal_label",
@@ -229,14 +230,12 @@ def sample(image: torch.Tensor, grid: torch.Tensor) -> torch.Tensor:
 # intrinsics under resizing and flipping
 # ------------------------------------------------------------------------------------------
 def scale_intrinsics(K: torch.Tensor, scale_x: float, scale_y: float) -> torch.Tensor:
-    """Pixel intrinsics ``(...,4,4)`` of an image resized by ``scale_x = W'/W``, ``scale_y = H'/H``
-    (half-pixel convention): ``f' = s f``, ``c' = s (c + 0.5) - 0.5``."""
+    """Pixel intrinsics ``(...,4,4)`` of an image resized by ``scale_x = W'/W``, ``scale_y = H'/H``:
+    the first row times ``scale_x``, the second times ``scale_y`` (``f' = s f``, ``c' = s c``: the
+    normalised intrinsics times the new size, as the authors' loader builds every level's K)."""
     out = K.clone()
-    out[..., 0, 0] = K[..., 0, 0] * scale_x
-    out[..., 0, 1] = K[..., 0, 1] * scale_x
-    out[..., 0, 2] = (K[..., 0, 2] + 0.5) * scale_x - 0.5
-    out[..., 1, 1] = K[..., 1, 1] * scale_y
-    out[..., 1, 2] = (K[..., 1, 2] + 0.5) * scale_y - 0.5
+    out[..., 0, :3] = K[..., 0, :3] * scale_x
+    out[..., 1, :3] = K[..., 1, :3] * scale_y
     return out
 
 
@@ -245,15 +244,6 @@ def intrinsics_for_scale(K: torch.Tensor, height: int, width: int, scaled_height
     """Intrinsics ``(...,4,4)`` of a pyramid level ``scaled_height x scaled_width`` of an image
     ``height x width`` whose intrinsics are ``K``."""
     return scale_intrinsics(K, scaled_width / width, scaled_height / height)
-
-
-def flip_intrinsics(K: torch.Tensor, width: int) -> torch.Tensor:
-    """Intrinsics ``(...,4,4)`` of the horizontally flipped image of width ``width``:
-    ``c_x' = W - 1 - c_x`` (``f_x`` unchanged; the flipped image shows the world mirrored in x)."""
-    out = K.clone()
-    out[..., 0, 1] = -K[..., 0, 1]
-    out[..., 0, 2] = (width - 1) - K[..., 0, 2]
-    return out
 
 
 # ------------------------------------------------------------------------------------------

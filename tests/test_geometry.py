@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 import pytest
 import torch
-import torch.nn.functional as F
 
 from dipe import geometry
+from dipe.data.augment import flip_intrinsics
 
 torch.set_default_dtype(torch.float32)
 
@@ -159,51 +161,41 @@ def test_pose_to_matrix_keeps_leading_dimensions_and_is_differentiable_at_zero()
 # ------------------------------------------------------------------------------------------
 # flips and pyramid levels
 # ------------------------------------------------------------------------------------------
-def test_flipped_intrinsics_give_mirrored_projections():
+def test_flipped_intrinsics_project_mirrored_points_to_w_minus_u():
+    """The one flip in use (the data's ``1 - c_x`` on normalised K, the authors' convention) makes a
+    mirrored point land at ``u' = W - u`` in pixels (one pixel right of the exact centre mirror
+    ``W - 1 - u``), rows unchanged."""
     torch.manual_seed(3)
-    w = 17
-    K = intrinsics(11.0, 10.0, 6.3, 4.2)
-    K[0, 0, 1] = 0.7  # a skew term flips sign as well
+    h, w = 10, 16
+    K_norm = np.array([[0.6, 0.0, 0.43], [0.0, 1.9, 0.47], [0.0, 0.0, 1.0]])
+    K_flip_norm = flip_intrinsics(K_norm)
+    assert K_flip_norm[0, 2] == pytest.approx(1 - 0.43)
+
+    def pixel(Kn):
+        K = torch.eye(4)[None]
+        K[0, 0, :3] = torch.tensor(Kn[0] * w, dtype=torch.float32)
+        K[0, 1, :3] = torch.tensor(Kn[1] * h, dtype=torch.float32)
+        return K
+
     points = torch.cat([torch.randn(1, 2, 50), torch.rand(1, 1, 50) * 5 + 1, torch.ones(1, 1, 50)], 1)
     mirrored = points.clone()
     mirrored[:, 0] = -points[:, 0]
     eye = torch.eye(4)[None]
-    p = geometry.project(points, K, eye, 5, 10).pixels.reshape(2, 50)
-    q = geometry.project(mirrored, geometry.flip_intrinsics(K, w), eye, 5, 10).pixels.reshape(2, 50)
-    assert torch.allclose(q[0], (w - 1) - p[0], atol=1e-5)
+    p = geometry.project(points, pixel(K_norm), eye, 5, 10).pixels.reshape(2, 50)
+    q = geometry.project(mirrored, pixel(K_flip_norm), eye, 5, 10).pixels.reshape(2, 50)
+    assert torch.allclose(q[0], w - p[0], atol=1e-4)
     assert torch.allclose(q[1], p[1], atol=1e-5)
 
 
-def test_flipping_images_depth_intrinsics_and_motion_mirrors_the_warp():
-    torch.manual_seed(4)
-    h, w = 8, 12
-    K = intrinsics(10.0, 9.0, 5.2, 3.8)
-    source = torch.rand(1, 3, h, w)
-    depth = torch.rand(1, 1, h, w) * 4 + 3
-    T = geometry.pose_to_matrix(torch.tensor([[0.02, -0.05, 0.01]]), torch.tensor([[0.3, 0.05, -0.2]]))
-    mirror = torch.diag(torch.tensor([-1.0, 1.0, 1.0, 1.0]))
-    warped, _ = warp(source, depth, K, T)
-    warped_flip, _ = warp(source.flip(-1), depth.flip(-1), geometry.flip_intrinsics(K, w),
-                          mirror @ T @ mirror)
-    assert torch.allclose(warped_flip, warped.flip(-1), atol=1e-5)
-
-
-def test_pyramid_intrinsics_match_an_area_downsampled_image():
-    """An image whose value is its own column coordinate u, area-downsampled 2x, still shows u at
-    the point the scaled intrinsics project to (half-pixel convention)."""
-    h, w = 8, 16
+def test_pyramid_intrinsics_are_the_normalised_ones_times_the_level_size():
+    """Hand-computed: fx 12, cx 7.4 at width 16 (normalised 0.75, 0.4625) -> 6 and 3.7 at width 8;
+    fy 11, cy 3.6 at height 8 -> 5.5 and 1.8 at height 4 (no half-pixel term)."""
     K = intrinsics(12.0, 11.0, 7.4, 3.6)
-    v, u = torch.meshgrid(torch.arange(h, dtype=torch.float32), torch.arange(w, dtype=torch.float32),
-                          indexing="ij")
-    coords = torch.stack([u, v])[None]  # channel 0 = u, channel 1 = v
-    half = F.avg_pool2d(coords, 2)
-    K_half = geometry.intrinsics_for_scale(K, h, w, h // 2, w // 2)
-    points = torch.tensor([[[0.3, -0.2, 0.1], [0.1, 0.2, -0.15], [2.0, 3.0, 2.5], [1, 1, 1]]])
-    full = geometry.project(points, K, torch.eye(4)[None], 1, 3).pixels.reshape(2, 3)
-    pix = geometry.project(points, K_half, torch.eye(4)[None], 1, 3).pixels.reshape(2, 3)
-    grid = torch.stack([2 * pix[0] / (w // 2 - 1) - 1, 2 * pix[1] / (h // 2 - 1) - 1], -1)
-    sampled = geometry.sample(half, grid.reshape(1, 1, 3, 2)).reshape(2, 3)
-    assert torch.allclose(sampled, full, atol=1e-4)
+    K_half = geometry.intrinsics_for_scale(K, 8, 16, 4, 8)
+    expected = intrinsics(6.0, 5.5, 3.7, 1.8)
+    assert torch.allclose(K_half, expected, atol=1e-6)
+    K_third = geometry.scale_intrinsics(K, 0.5, 0.25)
+    assert torch.allclose(K_third[0, :2, :3], torch.tensor([[6.0, 0.0, 3.7], [0.0, 2.75, 0.9]]), atol=1e-6)
 
 
 # ------------------------------------------------------------------------------------------
