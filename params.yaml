@@ -92,7 +92,7 @@ method:
   pose_input: pairs         # pairs | all
   supervision: mono         # mono | stereo | depth
   dataset: kitti_eigen_zhou # kitti_eigen_zhou | kitti_benchmark | kitti_odometry | cityscapes
-  intrinsics: calibrated    # calibrated | averaged
+  intrinsics: calibrated    # calibrated | averaged | nominal (Cityscapes: the fixed nominal K, every cs_* variant)
   encoder_layers: 18
   alpha: 0.85
   photometric_weight: 1.0   # eta
@@ -141,15 +141,15 @@ variants:
                          masks: [principled, auto, outlier], label: "DiPE (5 frames)"}
   # Table VI: Cityscapes, frames {0, -2, +2}
   cs_monodepth2:        {dataset: cityscapes, frames: [0, -2, 2], multiscale: full_resolution,
-                         masks: [identity_automask, min_reprojection], intrinsics: averaged,
+                         masks: [identity_automask, min_reprojection], intrinsics: nominal,
                          label: "Monodepth2 (our re-implementation)"}
-  cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+  cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, multiscale: standard,
                          masks: [principled, auto, min_reprojection], label: Baseline II}
-  cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+  cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, multiscale: standard,
                          label: "DiPE w/o weighted multi-scale"}
-  cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2],
+  cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal,
                          masks: [principled, auto, min_reprojection], label: "DiPE w/o outlier masking"}
-  cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], label: DiPE}
+  cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, label: DiPE}
 
 paths:
   runs: runs

@@ -243,6 +243,8 @@ class EvaluateConfig:
     flip_post_process: bool = False
     benchmark_scale_images: int = _f(1000, **_range(1))  # per-image ratios whose median is the scale
     checkpoint: Literal["best", "last"] = "best"
+    # Table VI's objects: "code" = labelIds 24-32 (the authors' evaluation), "text" = 24-33 (the paper)
+    cityscapes_objects: Literal["code", "text"] = "code"
 
 
 # --------------------------------------------------------------------------------------------
@@ -261,7 +263,9 @@ class MethodConfig:
     dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes"] = (
         "kitti_eigen_zhou"
     )
-    intrinsics: Literal["calibrated", "averaged"] = "calibrated"
+    # calibrated: each sample's calibration; averaged: one K, focal lengths averaged, principal
+    # point centred (Monodepth2 on KITTI); nominal: Cityscapes' fixed nominal K (the authors')
+    intrinsics: Literal["calibrated", "averaged", "nominal"] = "calibrated"
     encoder_layers: Literal[18, 50] = 18
     alpha: float = _f(0.85, **_range(0, 1))  # SSIM weight in PE
     photometric_weight: float = _f(1.0, **_range(0))  # eta
@@ -295,6 +299,11 @@ class MethodConfig:
         if self.min_depth >= self.max_depth:
             raise ConfigError(
                 f"{where}.min_depth = {self.min_depth} must be below max_depth = {self.max_depth}"
+            )
+        if self.intrinsics == "nominal" and self.dataset != "cityscapes":
+            raise ConfigError(
+                f"{where}.intrinsics = 'nominal': the nominal camera is Cityscapes'; dataset "
+                f"{self.dataset!r} takes calibrated or averaged"
             )
 
 

@@ -45,8 +45,41 @@ def test_crop_drops_the_bottom_quarter_then_resizes(world):
     assert frames == [3, 1, 5]  # frames {0, -2, +2} of frame 3
 
 
-def test_intrinsics_follow_the_crop_and_the_resize(world):
+def test_cs_variants_use_the_authors_fixed_nominal_K(world):
+    """Every cs_* variant: K = [[2262.52/2048, 0, 0.5], [0, 2265.30/768, 513.137/768]] times the
+    network size, whatever the sample's own camera file says (hand-computed: 1.10474609 * W,
+    2.94961171 * H, 0.66814714 * H)."""
+    for variant in ("cs_dipe", "cs_monodepth2", "cs_baseline2", "cs_dipe_no_weighted", "cs_dipe_no_outlier"):
+        cfg = cfg_for(world, variant=variant)
+        assert cfg.method.intrinsics == "nominal", variant
     K = build_dataset(cfg_for(world), "train", augment=False)[0]["K"].numpy()
+    expect = [[1.10474609375 * NET_W, 0, 0.5 * NET_W],
+              [0, 2.9496117065 * NET_H, 0.6681471354 * NET_H], [0, 0, 1]]
+    np.testing.assert_allclose(K[:3, :3], expect, rtol=1e-6)
+    flipped = [item for item in (build_dataset(cfg_for(world), "train", augment=True)[0] for _ in range(40))
+               if item["flipped"]]
+    assert flipped, "no flipped sample in 40 draws"
+    np.testing.assert_allclose(flipped[0]["K"].numpy()[:3, :3], expect, rtol=1e-6)  # c_x 0.5 -> 0.5
+
+
+def test_the_synthetic_worlds_cameras_are_the_nominal_camera_within_their_variation():
+    from dipe.data.cityscapes import NOMINAL_K_NORMALISED, crop_rows, read_camera_json
+    from dipe.config import load_config
+    from tests.data_fixtures import REPO
+    cfg = load_config("cs_dipe", "smoke", params_path=REPO / "params.yaml")
+    root = cfg.data_path("cityscapes")
+    files = sorted(root.glob("camera/*/*/*_camera.json"))
+    assert files, f"no camera files under {root}"
+    w, h = 256, 128  # the smoke world's Cityscapes size (params.yaml)
+    for path in files:
+        cam = read_camera_json(path)
+        fx, fy, cy = cam["fx"] / w, cam["fy"] / crop_rows(h), cam["v0"] / crop_rows(h)
+        np.testing.assert_allclose([fx, fy], [NOMINAL_K_NORMALISED[0][0], NOMINAL_K_NORMALISED[1][1]], rtol=0.006)
+        assert abs(cy - NOMINAL_K_NORMALISED[1][2]) < 2.5 / crop_rows(h)
+
+
+def test_calibrated_intrinsics_follow_the_crop_and_the_resize(world):
+    K = build_dataset(cfg_for(world, "method.intrinsics=calibrated"), "train", augment=False)[0]["K"].numpy()
     w, h = CS_SIZE[0], CS_SIZE[1] - CS_SIZE[1] // 4  # 128 x 48 after the crop
     expect = [[CS_CAMERA["fx"] * NET_W / w, 0, CS_CAMERA["u0"] * NET_W / w],
               [0, CS_CAMERA["fy"] * NET_H / h, CS_CAMERA["v0"] * NET_H / h], [0, 0, 1]]
@@ -84,10 +117,15 @@ def test_eval_samples_come_cropped_with_depth_labels_and_K(world):
 
 def test_object_and_background_masks():
     labels = np.array([[7, 24, 25, 26], [27, 28, 29, 30], [31, 32, 33, 11], [23, 34, 0, 26]], np.uint8)
-    objects, background = object_background_masks(labels)
-    expect = np.array([[0, 1, 1, 1], [1, 1, 1, 1], [1, 1, 1, 0], [0, 0, 0, 1]], bool)
+    objects, background = object_background_masks(labels)  # the authors' code: 24-32, bicycle out
+    expect = np.array([[0, 1, 1, 1], [1, 1, 1, 1], [1, 1, 0, 0], [0, 0, 0, 1]], bool)
     np.testing.assert_array_equal(objects, expect)
     np.testing.assert_array_equal(background, ~expect)
+    objects_text, _ = object_background_masks(labels, objects_from="text")  # the paper: 24-33
+    expect[2, 2] = True
+    np.testing.assert_array_equal(objects_text, expect)
+    with pytest.raises(ValueError, match="objects_from"):
+        object_background_masks(labels, objects_from="paper")
     valid = np.zeros_like(expect)
     valid[0] = True
     objects, background = object_background_masks(labels, valid)
@@ -141,3 +179,9 @@ def test_split_lines_command(world, capsys):
     assert rc == 0
     written = (world / "splits" / "cityscapes" / "train_files.txt").read_text().splitlines()
     assert len(written) == 24 and written[0] == f"train {CITY} 000000 000003"
+
+
+def test_nominal_intrinsics_outside_cityscapes_is_a_config_error(tmp_path):
+    from dipe.config import ConfigError
+    with pytest.raises(ConfigError, match=r"intrinsics = 'nominal'.*kitti_eigen_zhou"):
+        make_cfg(tmp_path, "method.intrinsics=nominal", variant="dipe")

@@ -137,6 +137,7 @@ def test_benchmark_cityscapes_and_odometry(world, out):
     assert set(cs["regions"]) == {"background", "objects"}
     assert cs["regions"]["background"]["amount"] + cs["regions"]["objects"]["amount"] \
         == cs["total_pixels"]
+    assert cs["object_label_ids"] == list(range(24, 33)) and "code" in cs["object_label_ids_from"]
 
     cfg = _cfg("odom_dipe_3", world, out)
     _checkpoint(cfg)

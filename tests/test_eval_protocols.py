@@ -9,7 +9,7 @@ import pytest
 
 from dipe.evaluate.benchmark import BenchmarkProtocol, global_scale
 from dipe.evaluate.bootstrap import bootstrap_intervals, resample_counts
-from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, object_labels
+from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
 from dipe.evaluate.eigen import (EigenProtocol, eigen_crop, median_ratio, ratio_stats,
                                  resize_prediction, scale_and_clamp, scaling_for, valid_mask)
 from dipe.evaluate.odometry import (OdometryProtocol, Window, chain_snippet, pose_windows,
@@ -141,9 +141,10 @@ def test_region_labels_must_match_gt_size():
         RegionProtocol().add(np.ones((4, 4), np.float32), np.ones((4, 4)), np.zeros((4, 5)), "x")
 
 
-def test_cityscapes_objects_are_label_ids_24_to_33():
-    semantic = np.array([[7, 23, 24, 26, 33, 34, 0]])
-    assert object_labels(semantic).tolist() == [[0, 0, 1, 1, 1, 0, 0]]
+def test_cityscapes_objects_are_label_ids_24_to_32_by_default_and_24_to_33_as_the_text():
+    semantic = np.array([[7, 23, 24, 26, 32, 33, 34, 0]])
+    assert object_labels(semantic).tolist() == [[0, 0, 1, 1, 1, 0, 0, 0]]  # authors' code: 23 < id < 33
+    assert object_labels(semantic, OBJECT_LABEL_IDS["text"]).tolist() == [[0, 0, 1, 1, 1, 1, 0, 0]]
     assert set(CITYSCAPES_REGIONS) == {"background", "objects"}
 
 

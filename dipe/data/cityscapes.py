@@ -31,11 +31,29 @@ from dipe.data.splits import CITYSCAPES_ANNOTATED, CITYSCAPES_SNIPPET, SplitLine
 
 __all__ = ["CityscapesLine", "parse_cityscapes_line", "cityscapes_path", "crop_rows", "crop_bottom",
            "read_camera_json", "cityscapes_camera", "camera_json_for", "depth_from_disparity",
-           "read_disparity_depth", "OBJECT_LABEL_IDS", "object_background_masks", "CityscapesSource"]
+           "read_disparity_depth", "OBJECT_LABEL_IDS", "NOMINAL_K_NORMALISED", "object_background_masks",
+           "CityscapesSource"]
 
 OFFICIAL_SPLITS = ("train", "val", "test", "train_extra")
-# person, rider, car, truck, bus, caravan, trailer, train, motorcycle, bicycle
-OBJECT_LABEL_IDS = (24, 25, 26, 27, 28, 29, 30, 31, 32, 33)
+
+# The objects of Table VI as official labelIds (person 24, rider 25, car 26, truck 27, bus 28,
+# caravan 29, trailer 30, train 31, motorcycle 32, bicycle 33), two readings (the config key
+# ``evaluate.cityscapes_objects``): "code", the authors' released evaluation (``23 < id < 33``,
+# bicycle left out: the default, what the tables measured), and "text", the paper's list (24-33).
+OBJECT_LABEL_IDS: dict[str, tuple[int, ...]] = {"code": tuple(range(24, 33)), "text": tuple(range(24, 34))}
+
+# The nominal Cityscapes camera of the authors' loader (datasets/cityscapes_dataset.py): fx, fy,
+# cy in pixels of the 2048 x 1024 image; after dropping the bottom 256 rows the normalised K is
+# [[fx/2048, 0, 0.5], [0, fy/768, cy/768]] (principal point x at the centre), one K for every
+# image. The synthetic world's cameras are this camera scaled to the world's size (with a
+# +-0.5 % per-city variation), so the same normalised K is its nominal camera too.
+NOMINAL_FX, NOMINAL_FY, NOMINAL_CY = 2262.52, 2265.3017905988554, 513.137
+NOMINAL_WIDTH, NOMINAL_CROPPED_HEIGHT = 2048, 768
+NOMINAL_K_NORMALISED: tuple[tuple[float, ...], ...] = (
+    (NOMINAL_FX / NOMINAL_WIDTH, 0.0, 0.5),
+    (0.0, NOMINAL_FY / NOMINAL_CROPPED_HEIGHT, NOMINAL_CY / NOMINAL_CROPPED_HEIGHT),
+    (0.0, 0.0, 1.0),
+)
 
 _SUFFIX = {
     "left": ("leftImg8bit_sequence", "leftImg8bit.png"),
@@ -176,14 +194,17 @@ def read_disparity_depth(root: Path, split: str, city: str, seq: int, frame: int
     return crop_bottom(depth) if crop else depth
 
 
-def object_background_masks(label_ids: np.ndarray, valid: np.ndarray | None = None
-                            ) -> tuple[np.ndarray, np.ndarray]:
+def object_background_masks(label_ids: np.ndarray, valid: np.ndarray | None = None,
+                            objects_from: str = "code") -> tuple[np.ndarray, np.ndarray]:
     """(objects, background) bool masks (H,W) from Cityscapes labelIds (H,W).
 
-    objects: person, rider, car, truck, bus, caravan, trailer, train, motorcycle, bicycle;
+    objects: the ids of ``OBJECT_LABEL_IDS[objects_from]`` ("code": 24-32, "text": 24-33);
     background: every other pixel. With ``valid`` (e.g. depth_gt > 0) both are restricted to it.
     """
-    objects = np.isin(label_ids, OBJECT_LABEL_IDS)
+    if objects_from not in OBJECT_LABEL_IDS:
+        raise ValueError(f"object_background_masks: objects_from must be one of "
+                         f"{', '.join(OBJECT_LABEL_IDS)}, got {objects_from!r}")
+    objects = np.isin(label_ids, OBJECT_LABEL_IDS[objects_from])
     background = ~objects
     if valid is not None:
         if valid.shape != label_ids.shape:

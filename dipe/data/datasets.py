@@ -29,7 +29,7 @@ from torch.utils.data import Dataset
 
 from dipe.data.augment import apply_jitter, build_pyramid, flip_intrinsics, resize_sparse_depth, sample_jitter
 from dipe.data.calib import Camera, normalised_intrinsics
-from dipe.data.cityscapes import CityscapesSource, crop_bottom
+from dipe.data.cityscapes import NOMINAL_K_NORMALISED, CityscapesSource, crop_bottom
 from dipe.data.errors import DataError, dataset_missing, split_missing
 from dipe.data.images import read_bgr, resize_image
 from dipe.data.kitti import KittiRawSource
@@ -40,7 +40,7 @@ from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
 cv2.setNumThreads(0)
 
 __all__ = ["FrameDataset", "DatasetOptions", "build_dataset", "build_source", "worker_init_fn",
-           "averaged_intrinsics", "DATASET_ROOTS"]
+           "averaged_intrinsics", "fixed_intrinsics", "DATASET_ROOTS"]
 
 # cfg.method.dataset -> the data folder (cfg.data_path name) it reads
 DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
@@ -252,6 +252,16 @@ def averaged_intrinsics(cfg: Any, dataset: str | None = None) -> tuple[tuple[flo
     return _AVERAGED[key]
 
 
+def fixed_intrinsics(cfg: Any) -> tuple[tuple[float, ...], ...] | None:
+    """The one normalised (3,3) K of every sample, or None for each sample's calibration
+    (``method.intrinsics``: ``nominal`` = Cityscapes' nominal camera, ``averaged``, ``calibrated``)."""
+    if cfg.method.intrinsics == "nominal":
+        return NOMINAL_K_NORMALISED
+    if cfg.method.intrinsics == "averaged":
+        return averaged_intrinsics(cfg)
+    return None
+
+
 def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth: bool = False) -> FrameDataset:
     """The torch Dataset of ``split`` ("train" | "val" | "test") for ``cfg``.
 
@@ -275,7 +285,7 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         stereo=method.supervision == "stereo" and not test,
         depth_target=method.supervision == "depth" and not test,
         with_depth=with_depth,
-        K_normalised=averaged_intrinsics(cfg) if method.intrinsics == "averaged" else None,
+        K_normalised=fixed_intrinsics(cfg),
     )
     source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)
     return FrameDataset(source, options)

@@ -12,9 +12,10 @@ The path of one test image, as the paper and the authors' code do it:
 * GT depth comes from the disparity PNG (``d = (p − 1)/256`` for p > 0, depth = baseline · f_x / d),
   computed by the reader; valid pixels: ``min_depth < gt < max_depth`` (1e-3, 80 m), **no** Eigen
   crop (the authors' Cityscapes evaluation has none);
-* objects = label ids 24–33 (person, rider, car, truck, bus, caravan, trailer, train, motorcycle,
-  bicycle — the paper's list; note the authors' released code tests ``23 < id < 33`` and so leaves
-  out bicycle, 33: we follow the paper's text), background = every other id;
+* objects = label ids 24–32 by default (person, rider, car, truck, bus, caravan, trailer, train,
+  motorcycle: the authors' released code tests ``23 < id < 33`` and so leaves out bicycle, 33 —
+  what the paper's table measured); ``evaluate.cityscapes_objects: text`` takes the paper's list,
+  24–33. The metrics JSON records the ids used. Background = every other id;
 * the monocular scale per image from background pixels only (as Table IV), then the region
   machinery of ``dipe.evaluate.regions``.
 """
@@ -23,19 +24,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CITYSCAPES_OBJECT_IDS", "CITYSCAPES_REGIONS", "object_labels"]
+from dipe.data.cityscapes import OBJECT_LABEL_IDS
 
-CITYSCAPES_OBJECT_IDS: tuple[int, ...] = tuple(range(24, 34))
-"""Official Cityscapes labelIds of person 24, rider 25, car 26, truck 27, bus 28, caravan 29,
-trailer 30, train 31, motorcycle 32, bicycle 33."""
+__all__ = ["OBJECT_LABEL_IDS", "CITYSCAPES_REGIONS", "object_labels"]
 
 CITYSCAPES_REGIONS: dict[str, tuple[int, ...]] = {"background": (0,), "objects": (1,)}
 """Table VI's regions over the labels of ``object_labels``."""
 
 
-def object_labels(semantic: np.ndarray) -> np.ndarray:
-    """(H,W) uint8: 1 where ``semantic`` (labelIds) is one of the objects, 0 elsewhere."""
+def object_labels(semantic: np.ndarray, object_ids: tuple[int, ...] = OBJECT_LABEL_IDS["code"]) -> np.ndarray:
+    """(H,W) uint8: 1 where ``semantic`` (labelIds) is one of ``object_ids``, 0 elsewhere."""
     semantic = np.asarray(semantic)
     if semantic.ndim != 2:
         raise ValueError(f"object_labels: expected a (H,W) labelIds map, got shape {semantic.shape}")
-    return np.isin(semantic, CITYSCAPES_OBJECT_IDS).astype(np.uint8)
+    return np.isin(semantic, object_ids).astype(np.uint8)

@@ -23,7 +23,7 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 
 from dipe.evaluate.benchmark import BenchmarkProtocol
-from dipe.evaluate.cityscapes import CITYSCAPES_OBJECT_IDS, CITYSCAPES_REGIONS, object_labels
+from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
 from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, scaling_for
 from dipe.evaluate.odometry import SNIPPET_LENGTH, TEST_SEQUENCES, OdometryProtocol
 from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
@@ -112,13 +112,17 @@ def _run_cityscapes(cfg: Any, loaded: Any, progress: bool) -> dict:
     protocol = RegionProtocol(CITYSCAPES_REGIONS, scaling_for(cfg.method.supervision),
                               cfg.evaluate.min_depth, cfg.evaluate.max_depth, crop=False)
     samples = eval_samples(cfg, "cityscapes")
+    object_ids = OBJECT_LABEL_IDS[cfg.evaluate.cityscapes_objects]
     for sample, pred in _depth_stream(cfg, loaded, samples, "cityscapes", progress):
         if sample.semantic is None:
             raise FileNotFoundError(f"{sample.name}: no gtFine labelIds map for the Cityscapes "
                                     f"object/background regions")
-        protocol.add(sample.depth_gt, pred, object_labels(sample.semantic), sample.name)
+        protocol.add(sample.depth_gt, pred, object_labels(sample.semantic, object_ids), sample.name)
     return {**protocol.summary(**_bootstrap_args(cfg)), "crop": None,
-            "object_label_ids": list(CITYSCAPES_OBJECT_IDS), "scale_from": "background"}
+            "object_label_ids": list(object_ids),
+            "object_label_ids_from": {"code": "the authors' released code (24-32)",
+                                      "text": "the paper's text (24-33)"}[cfg.evaluate.cityscapes_objects],
+            "scale_from": "background"}
 
 
 def _run_benchmark(cfg: Any, loaded: Any, progress: bool) -> dict:
