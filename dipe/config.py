@@ -260,6 +260,9 @@ class MethodConfig:
     frames: list[int] = _f([0, -1, 1])
     pose_input: Literal["pairs", "all"] = "pairs"
     supervision: Literal["mono", "stereo", "depth"] = "mono"
+    # stereo training's baseline: monodepth2 = 0.1 (Monodepth2's convention; the evaluation
+    # multiplies depth by STEREO_SCALE_FACTOR = 5.4), metric = the calibrated baseline (no factor)
+    stereo_baseline: Literal["monodepth2", "metric"] = "monodepth2"
     dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes"] = (
         "kitti_eigen_zhou"
     )

@@ -183,10 +183,15 @@ def test_stereo_partner_and_transform(world):
     assert _frame_ids(left["color"][0]) == [1]
     assert _frame_ids(left["stereo_color"][0][None], right=True) == [1]
     assert _frame_ids(right["stereo_color"][0][None]) == [2]  # side r: the partner is image_02
-    baseline = CAM3_X - CAM2_X
-    assert left["stereo_T"][0, 3].item() == pytest.approx(-baseline)
-    assert right["stereo_T"][0, 3].item() == pytest.approx(baseline)
+    # Monodepth2's convention (its mono_dataset.py): side l -> -0.1, side r -> +0.1, whatever the rig
+    assert left["stereo_T"][0, 3].item() == pytest.approx(-0.1)
+    assert right["stereo_T"][0, 3].item() == pytest.approx(0.1)
     np.testing.assert_array_equal(left["stereo_T"].numpy()[:3, :3], np.eye(3))
+    metric = build_dataset(make_cfg(world, "method.stereo_baseline=metric", variant="monodepth2_s"),
+                           "train", augment=False)
+    baseline = CAM3_X - CAM2_X
+    assert metric[0]["stereo_T"][0, 3].item() == pytest.approx(-baseline)
+    assert metric[1]["stereo_T"][0, 3].item() == pytest.approx(baseline)
     assert [s.shape for s in left["stereo_color"]] == [(3, NET_H >> r, NET_W >> r) for r in range(4)]
 
 

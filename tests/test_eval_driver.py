@@ -18,6 +18,7 @@ import pytest
 import torch
 
 from dipe.config import load_config
+from dipe.data import eval_samples
 from dipe.evaluate import evaluate
 from dipe.evaluate.eigen import EigenProtocol
 from dipe.evaluate.predict import checkpoint_path, load_variant, predict_depths
@@ -121,6 +122,28 @@ def test_stereo_and_depth_models_are_not_scaled(world, out):
         assert result["ratios"] is None and result["scaling"].startswith("none")
         assert "intervals" not in result
         assert np.isfinite(list(result["metrics"].values())).all()
+        assert result["depth_scale_factor"] == (5.4 if variant == "monodepth2_s" else 1.0)
+
+
+def test_stereo_depth_is_multiplied_by_5_4_before_the_clamp(world, out):
+    """Monodepth2's evaluate_depth.py: stereo predictions x STEREO_SCALE_FACTOR = 5.4, no median
+    scaling; recomputed here from the same predictions times 5.4 through the bare protocol, and
+    the metric-baseline option leaves them unscaled."""
+    from dipe.evaluate.predict import load_variant, predict_depths
+    cfg = _cfg("monodepth2_s", world, out, "evaluate.bootstrap_samples=0")
+    _checkpoint(cfg)
+    result = evaluate(cfg, "eigen", progress=False, write=False)
+    loaded = load_variant(cfg)
+    manual, unscaled = EigenProtocol(scaling="none"), EigenProtocol(scaling="none")
+    for sample in eval_samples(cfg, "eigen"):
+        pred = predict_depths(loaded.depth, [sample.image], loaded.height, loaded.width)[0]
+        manual.add(sample.depth_gt, pred * 5.4, sample.name)
+        unscaled.add(sample.depth_gt, pred, sample.name)
+    assert manual.summary()["metrics"] == pytest.approx(result["metrics"], rel=1e-5)
+    metric = evaluate(_cfg("monodepth2_s", world, out, "evaluate.bootstrap_samples=0",
+                           "method.stereo_baseline=metric"), "eigen", progress=False, write=False)
+    assert metric["depth_scale_factor"] == 1.0
+    assert unscaled.summary()["metrics"] == pytest.approx(metric["metrics"], rel=1e-5)
 
 
 def test_benchmark_cityscapes_and_odometry(world, out):

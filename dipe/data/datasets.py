@@ -7,7 +7,10 @@ An item (see docs/contracts.md, "Data"):
 - ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame
   (the very tensor ``color[0]`` when the sample is not jittered: do not modify it in place);
 - ``"K"``: (4,4) float32 pixel intrinsics at network resolution;
-- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4);
+- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4), the
+  target -> partner transform: x translation ``-sign(baseline) * b`` (``-`` for the left camera,
+  sign flipped with the sample) with ``b = 0.1`` (``MONODEPTH2_STEREO_BASELINE``, Monodepth2's
+  convention, ``method.stereo_baseline: monodepth2``) or the calibrated baseline (``metric``);
 - depth supervision: ``"depth_target"`` (1,H,W) sparse metric depth, 0 = none;
 - ``with_depth``: ``"depth_gt"`` (1,H0,W0) metres, 0 = none;
 - ``"index"``: int; ``"flipped"``: bool.
@@ -39,8 +42,11 @@ from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
 
 cv2.setNumThreads(0)
 
-__all__ = ["FrameDataset", "DatasetOptions", "build_dataset", "build_source", "worker_init_fn",
+__all__ = ["FrameDataset", "DatasetOptions", "MONODEPTH2_STEREO_BASELINE", "build_dataset", "build_source", "worker_init_fn",
            "averaged_intrinsics", "fixed_intrinsics", "DATASET_ROOTS"]
+
+MONODEPTH2_STEREO_BASELINE = 0.1
+"""Monodepth2 trains stereo with this nominal baseline (its evaluation multiplies depth by 5.4)."""
 
 # cfg.method.dataset -> the data folder (cfg.data_path name) it reads
 DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
@@ -70,6 +76,7 @@ class DatasetOptions:
     stereo: bool = False
     depth_target: bool = False
     with_depth: bool = False
+    stereo_baseline: float | None = MONODEPTH2_STEREO_BASELINE  # None: the calibrated baseline
     K_normalised: tuple[tuple[float, ...], ...] | None = None
 
 
@@ -162,7 +169,9 @@ class FrameDataset(Dataset):
             partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
             item["stereo_color"] = [torch.from_numpy(level[0]) for level in build_pyramid(partner, opts.num_scales)]
             T = np.eye(4, dtype=np.float32)
-            T[0, 3] = -camera.baseline * (-1.0 if flip else 1.0)
+            baseline = camera.baseline if opts.stereo_baseline is None else \
+                float(np.copysign(opts.stereo_baseline, camera.baseline))
+            T[0, 3] = -baseline * (-1.0 if flip else 1.0)
             item["stereo_T"] = torch.from_numpy(T)
 
         if opts.depth_target or opts.with_depth:
@@ -285,6 +294,7 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         stereo=method.supervision == "stereo" and not test,
         depth_target=method.supervision == "depth" and not test,
         with_depth=with_depth,
+        stereo_baseline=MONODEPTH2_STEREO_BASELINE if method.stereo_baseline == "monodepth2" else None,
         K_normalised=fixed_intrinsics(cfg),
     )
     source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)

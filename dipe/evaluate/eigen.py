@@ -30,6 +30,8 @@ __all__ = [
     "EIGEN_CROP",
     "Scaling",
     "scaling_for",
+    "STEREO_SCALE_FACTOR",
+    "depth_scale_factor",
     "eigen_crop",
     "resize_prediction",
     "valid_mask",
@@ -48,16 +50,29 @@ Scaling = Literal["median", "none"]
 def scaling_for(supervision: str) -> Scaling:
     """How predictions of a model trained with ``supervision`` are scaled before evaluation.
 
-    ``mono``: per-image median scaling (monocular video has no metric scale). ``stereo``: none —
-    our stereo training warps with the metric baseline (0.54 m on KITTI, ``stereo_T`` in metres),
-    so the depth is already metric (Monodepth2 multiplies by 5.4 only because it trained with a
-    nominal baseline of 0.1). ``depth``: none, the model regresses metric depth.
+    ``mono``: per-image median scaling (monocular video has no metric scale). ``stereo``: none,
+    the depth is multiplied by the fixed ``depth_scale_factor`` instead. ``depth``: none, the model
+    regresses metric depth.
     """
     if supervision == "mono":
         return "median"
     if supervision in ("stereo", "depth"):
         return "none"
     raise ValueError(f"method.supervision = {supervision!r}: expected mono, stereo or depth")
+
+
+STEREO_SCALE_FACTOR = 5.4
+"""Monodepth2's evaluate_depth.py: stereo models trained with baseline 0.1 have their depth
+multiplied by 5.4 (KITTI's 0.54 m / 0.1; the synthetic KITTI rig has the same 0.54 m baseline),
+after the ground-truth mask and before the clamp, with median scaling off."""
+
+
+def depth_scale_factor(supervision: str, stereo_baseline: str = "monodepth2") -> float:
+    """The fixed factor a model's predicted depth is multiplied by before any protocol: 5.4 for
+    stereo trained with Monodepth2's 0.1 baseline (``method.stereo_baseline: monodepth2``), else 1."""
+    if supervision == "stereo" and stereo_baseline == "monodepth2":
+        return STEREO_SCALE_FACTOR
+    return 1.0
 
 
 def eigen_crop(height: int, width: int) -> tuple[slice, slice]:

@@ -24,7 +24,7 @@ import numpy as np
 
 from dipe.evaluate.benchmark import BenchmarkProtocol
 from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
-from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, scaling_for
+from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, depth_scale_factor, scaling_for
 from dipe.evaluate.odometry import SNIPPET_LENGTH, TEST_SEQUENCES, OdometryProtocol
 from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
 
@@ -69,14 +69,17 @@ def _bootstrap_args(cfg: Any) -> dict:
 
 def _depth_stream(cfg: Any, loaded: Any, samples: Iterable[Any], desc: str,
                   progress: bool) -> Iterator[tuple[Any, np.ndarray]]:
-    """(sample, predicted depth at network resolution) for every sample, batched inference."""
+    """(sample, predicted depth at network resolution) for every sample, batched inference; the
+    depth times ``depth_scale_factor`` (5.4 for stereo in Monodepth2's convention; the protocols
+    resize through disparity, which is linear, so this equals Monodepth2's scaling after resizing)."""
     from dipe.evaluate.predict import predict_depths
 
+    factor = depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline)
     batch_size = max(1, int(cfg.train.batch_size))
     for batch in _batched(_progress(samples, desc, progress), batch_size):
         preds = predict_depths(loaded.depth, [s.image for s in batch], loaded.height,
                                loaded.width, loaded.device, bool(cfg.evaluate.flip_post_process))
-        yield from zip(batch, preds)
+        yield from zip(batch, (pred * factor if factor != 1.0 else pred for pred in preds))
 
 
 def _run_eigen(cfg: Any, loaded: Any, progress: bool) -> dict:
@@ -190,6 +193,9 @@ def evaluate(cfg: Any, protocol: str, write: bool = True, progress: bool = True,
         scaling_desc = "median: per image, from background pixels only"
     elif scaling == "median":
         scaling_desc = "median: per image"
+    elif depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline) != 1.0:
+        scaling_desc = (f"none: stereo trained with Monodepth2's baseline 0.1, depth multiplied by "
+                        f"{depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline)}")
     else:
         scaling_desc = f"none: {cfg.method.supervision} supervision gives metric depth"
     result = {
@@ -200,6 +206,7 @@ def evaluate(cfg: Any, protocol: str, write: bool = True, progress: bool = True,
         "supervision": cfg.method.supervision,
         "dataset": cfg.method.dataset,
         "scaling": scaling_desc,
+        "depth_scale_factor": depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline),
         "checkpoint": {"path": _relative(loaded.path, cfg.base_dir), "kind": cfg.evaluate.checkpoint,
                        "epoch": loaded.epoch, "step": loaded.step},
         "input_size": [loaded.height, loaded.width],
