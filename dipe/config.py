@@ -99,6 +99,9 @@ class DataConfig:
     motion_labels: str = "motion_labels"  # eigen/<index:03d>.png, the paper's encoding
     image_ext: Literal[".png", ".jpg"] = ".png"
     num_workers: int = _f(0, **_range(0))
+    # how images are resized to the network and down the pyramid: lanczos = Pillow's Lanczos,
+    # each level from the one above (the authors'); area = OpenCV area averaging, 2x2 box pyramid
+    resize: Literal["lanczos", "area"] = "lanczos"
 
     def path(self, name: str, base: str | Path | None = None) -> Path:
         """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""

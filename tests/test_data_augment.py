@@ -65,15 +65,81 @@ def test_sampled_parameters_stay_in_their_ranges():
     assert all(sorted(d.order) == [0, 1, 2, 3] for d in draws)
 
 
-def test_pyramid_halves_by_area_average():
-    images = np.random.default_rng(0).random((2, 3, 8, 16), dtype=np.float32)  # (F,3,H,W)
-    levels = build_pyramid(images, 4)
-    assert [lvl.shape for lvl in levels] == [(2, 3, 8 >> r, 16 >> r) for r in range(4)]
-    expect = images.reshape(2, 3, 4, 2, 8, 2).mean(axis=(3, 5))
-    np.testing.assert_allclose(levels[1], expect, rtol=1e-5)
-    np.testing.assert_allclose(levels[3], images.reshape(2, 3, 1, 8, 2, 8).mean(axis=(3, 5)), rtol=1e-5)
+def lanczos_reference(image: np.ndarray, height: int, width: int) -> np.ndarray:
+    """An independent antialiased Lanczos-3 resize of (H,W,3) uint8, written from the filter's
+    definition as Pillow documents it (Resample.c): for a shrink factor s the kernel
+    sinc(x) sinc(x/3) is stretched to a support of 3s, taps at the input pixel centres around the
+    output pixel's centre (i + 0.5) s, weights normalised; horizontal pass, then vertical, each
+    rounded to uint8."""
+    def lanczos(x):
+        x = np.abs(x)
+        return np.where(x < 3, np.sinc(x) * np.sinc(x / 3), 0.0)
+
+    def resample_rows(img, out_len):  # along axis 1
+        n = img.shape[1]
+        scale = n / out_len
+        support = 3 * max(scale, 1.0)
+        out = np.empty((img.shape[0], out_len, img.shape[2]))
+        for i in range(out_len):
+            centre = (i + 0.5) * scale
+            lo, hi = max(int(centre - support + 0.5), 0), min(int(centre + support + 0.5), n)
+            taps = np.arange(lo, hi)
+            w = lanczos((taps + 0.5 - centre) / max(scale, 1.0))
+            out[:, i] = np.tensordot(img[:, lo:hi].astype(np.float64), w / w.sum(), axes=([1], [0]))
+        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+    once = resample_rows(image, width)
+    return resample_rows(once.transpose(1, 0, 2), height).transpose(1, 0, 2)
+
+
+def test_lanczos_resize_is_pillows_antialiased_lanczos():
+    from dipe.data.images import resize_image
+    rng = np.random.default_rng(0)
+    smooth = cv2_blur(rng.integers(0, 256, (40, 124, 3)).astype(np.uint8))
+    out = resize_image(smooth, 16, 48, "lanczos")
+    ref = lanczos_reference(smooth, 16, 48)
+    assert np.abs(out.astype(int) - ref.astype(int)).max() <= 1  # Pillow's fixed-point rounding
+    import cv2
+    lanczos4 = cv2.resize(smooth, (48, 16), interpolation=cv2.INTER_LANCZOS4)
+    assert np.abs(lanczos4.astype(int) - ref.astype(int)).mean() > 1.0  # not the same filter
+
+
+def cv2_blur(image: np.ndarray) -> np.ndarray:
+    import cv2
+    return cv2.GaussianBlur(image, (5, 5), 1.5)
+
+
+def test_lanczos_pyramid_resizes_each_level_from_the_one_above():
+    rng = np.random.default_rng(1)
+    images = np.stack([cv2_blur(rng.integers(0, 256, (16, 32, 3)).astype(np.uint8)) for _ in range(2)])
+    levels = build_pyramid(images, 4, "lanczos")
+    assert [lvl.shape for lvl in levels] == [(2, 16 >> r, 32 >> r, 3) for r in range(4)]
+    assert all(lvl.dtype == np.uint8 for lvl in levels)
+    for r in range(1, 4):
+        for f in range(2):
+            ref = lanczos_reference(levels[r - 1][f], 16 >> r, 32 >> r)
+            assert np.abs(levels[r][f].astype(int) - ref.astype(int)).max() <= 1
+
+
+def test_area_pyramid_halves_by_the_2x2_average():
+    images = np.random.default_rng(0).integers(0, 256, (2, 8, 16, 3)).astype(np.uint8)  # (F,H,W,3)
+    levels = build_pyramid(images, 4, "area")
+    assert [lvl.shape for lvl in levels] == [(2, 8 >> r, 16 >> r, 3) for r in range(4)]
+    expect = images.astype(np.float64).reshape(2, 4, 2, 8, 2, 3).mean(axis=(2, 4))
+    assert np.abs(levels[1] - expect).max() <= 0.5 + 1e-9
     with pytest.raises(ValueError, match="not divisible"):
-        build_pyramid(np.zeros((1, 3, 12, 16), np.float32), 4)
+        build_pyramid(np.zeros((1, 12, 16, 3), np.uint8), 4)
+
+
+def test_jitter_on_uint8_is_the_float_jitter_rounded():
+    from dipe.data.augment import jitter_uint8
+    images = np.array([[[[200, 100, 10]]]], np.uint8)
+    np.testing.assert_array_equal(jitter_uint8(images, JitterParams(brightness=1.2)).ravel(), [240, 120, 12])
+    rng = np.random.default_rng(2)
+    many = rng.integers(0, 256, (2, 4, 6, 3)).astype(np.uint8)
+    params = JitterParams(1.1, 0.9, 1.2, 0.05, (3, 1, 0, 2))
+    ref = np.rint(apply_jitter(many.astype(np.float32) / 255, params) * 255)
+    assert np.abs(jitter_uint8(many, params).astype(int) - ref).max() <= 1
 
 
 def test_flip_intrinsics():

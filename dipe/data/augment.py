@@ -6,8 +6,9 @@
   every frame of it, with probability 0.5. Only the network input is jittered.
 - Horizontal flip with probability 0.5: the images are mirrored and the normalised principal
   point moves c_x -> 1 - c_x; the stereo direction flips with it.
-- The pyramid: scale r is the image at 1/2^r of the network size, each scale the 2x2 area
-  average of the one above (channels-first, as the items hold it).
+- The pyramid: scale r is the image at 1/2^r of the network size, each scale resized from the
+  one above with the chosen filter (``data.resize``: Pillow's Lanczos, or the 2x2 area average),
+  uint8 channels-last.
 
 Random draws use torch's generator, which DataLoader seeds per worker.
 """
@@ -20,11 +21,11 @@ import cv2
 import numpy as np
 import torch
 
-from dipe.data.images import nearest_depth_per_pixel
+from dipe.data.images import nearest_depth_per_pixel, resize_image
 
 cv2.setNumThreads(0)
 
-__all__ = ["JitterParams", "sample_jitter", "apply_jitter", "flip_intrinsics", "build_pyramid",
+__all__ = ["JitterParams", "sample_jitter", "apply_jitter", "jitter_uint8", "flip_intrinsics", "build_pyramid",
            "resize_sparse_depth", "GRAY_WEIGHTS"]
 
 GRAY_WEIGHTS = np.array([0.299, 0.587, 0.114], np.float32)  # ITU-R 601 luma (OpenCV's RGB2GRAY)
@@ -93,6 +94,16 @@ def apply_jitter(images: np.ndarray, params: JitterParams) -> np.ndarray:
     return out.reshape(f, h, w, 3)
 
 
+def jitter_uint8(images: np.ndarray, params: JitterParams) -> np.ndarray:
+    """``apply_jitter`` on (F,H,W,3) uint8 RGB: the same operations in float32 on ``x / 255``,
+    rounded back to uint8 (what crosses the worker boundary)."""
+    if images.dtype != np.uint8:
+        raise ValueError(f"jitter_uint8: expected uint8 images, got {images.dtype}")
+    out = apply_jitter(np.multiply(images, np.float32(1.0 / 255.0), dtype=np.float32), params)
+    out *= np.float32(255.0)
+    return np.rint(out, out=out).astype(np.uint8)
+
+
 def flip_intrinsics(K_normalised: np.ndarray) -> np.ndarray:
     """Normalised (3,3) intrinsics of the mirrored image: c_x -> 1 - c_x."""
     out = np.array(K_normalised, dtype=np.float64, copy=True)
@@ -100,18 +111,24 @@ def flip_intrinsics(K_normalised: np.ndarray) -> np.ndarray:
     return out
 
 
-def build_pyramid(images: np.ndarray, num_scales: int) -> list[np.ndarray]:
-    """(..., H, W) float32 (e.g. (F,3,H,W)) -> list over scales r of (..., H/2^r, W/2^r), each the
-    2x2 area average of the one above (the planes are halved as one tall single-channel image)."""
-    *lead, h, w = images.shape
+def build_pyramid(images: np.ndarray, num_scales: int, method: str = "lanczos") -> list[np.ndarray]:
+    """(F,H,W,3) uint8 -> list over scales r of (F,H/2^r,W/2^r,3) uint8, each level resized from
+    the one above (as the authors' loader does): ``lanczos`` with Pillow's Lanczos per frame,
+    ``area`` the 2x2 area average (OpenCV ``INTER_AREA``, rounded to uint8)."""
+    if images.ndim != 4 or images.shape[-1] != 3 or images.dtype != np.uint8:
+        raise ValueError(f"build_pyramid: expected (F,H,W,3) uint8, got {images.shape} {images.dtype}")
+    f, h, w, _ = images.shape
     if h % (1 << (num_scales - 1)) or w % (1 << (num_scales - 1)):
         raise ValueError(f"build_pyramid: {h}x{w} is not divisible by 2^{num_scales - 1}")
-    planes = int(np.prod(lead)) if lead else 1
     levels = [images]
-    stacked = np.ascontiguousarray(images).reshape(planes * h, w)
     for r in range(1, num_scales):
-        stacked = cv2.resize(stacked, (w >> r, (planes * h) >> r), interpolation=cv2.INTER_AREA)
-        levels.append(stacked.reshape(*lead, h >> r, w >> r))
+        above = levels[-1]
+        if method == "area":  # the frames stacked as one tall image: one call per level
+            level = cv2.resize(above.reshape(f * (h >> (r - 1)), w >> (r - 1), 3),
+                               (w >> r, f * (h >> r)), interpolation=cv2.INTER_AREA)
+            levels.append(level.reshape(f, h >> r, w >> r, 3))
+        else:
+            levels.append(np.stack([resize_image(frame, h >> r, w >> r, method) for frame in above]))
     return levels
 
 

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from dipe.data.augment import apply_jitter, build_pyramid, flip_intrinsics, resize_sparse_depth, sample_jitter
+from dipe.data.augment import build_pyramid, jitter_uint8, flip_intrinsics, resize_sparse_depth, sample_jitter
 from dipe.data.calib import Camera, normalised_intrinsics
 from dipe.data.cityscapes import NOMINAL_K_NORMALISED, CityscapesSource, crop_bottom
 from dipe.data.errors import DataError, dataset_missing, split_missing
@@ -39,6 +39,7 @@ from dipe.data.kitti import KittiRawSource
 from dipe.data.odometry import OdometrySource
 from dipe.data.source import FrameSource
 from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
+from dipe.data.transfer import images_to_float
 
 cv2.setNumThreads(0)
 
@@ -77,12 +78,13 @@ class DatasetOptions:
     depth_target: bool = False
     with_depth: bool = False
     stereo_baseline: float | None = MONODEPTH2_STEREO_BASELINE  # None: the calibrated baseline
+    resize: str = "lanczos"  # data.resize: lanczos | area
     K_normalised: tuple[tuple[float, ...], ...] | None = None
 
 
-def _to_tensor(images: np.ndarray) -> torch.Tensor:
-    """(F,3,H,W) float32 array (any strides) -> contiguous tensor."""
-    return torch.from_numpy(np.ascontiguousarray(images))
+def _channels_first(images: np.ndarray) -> torch.Tensor:
+    """(F,H,W,3) uint8 -> contiguous (F,3,H,W) uint8 tensor."""
+    return torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))
 
 
 class FrameDataset(Dataset):
@@ -112,7 +114,7 @@ class FrameDataset(Dataset):
 
     def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
                 ) -> tuple[np.ndarray, tuple[int, int]]:
-        """(F,3,H,W) float32 in [0,1] at network size, and the on-disk size (W0,H0)."""
+        """(F,H,W,3) uint8 RGB at network size (flipped if ``flip``), and the on-disk size (W0,H0)."""
         opts = self.options
         stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
         size = None
@@ -123,13 +125,12 @@ class FrameDataset(Dataset):
             elif (image.shape[1], image.shape[0]) != size:
                 raise DataError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the target "
                                 f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
-            stack[i] = resize_image(image, opts.height, opts.width)
+            stack[i] = resize_image(image, opts.height, opts.width, opts.resize)
         flat = stack.reshape(-1, opts.width, 3)
         cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
         if flip:
-            stack = stack[:, :, ::-1]
-        chw = np.ascontiguousarray(stack.transpose(0, 3, 1, 2))  # uint8: the cheap transpose
-        return np.multiply(chw, np.float32(1.0 / 255.0), dtype=np.float32), size
+            stack = np.ascontiguousarray(stack[:, :, ::-1])
+        return stack, size
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         opts, source = self.options, self.source
@@ -139,10 +140,7 @@ class FrameDataset(Dataset):
         camera = source.camera(index)
         paths = [source.frame_path(index, offset) for offset in opts.offsets]
         images, size = self._frames(paths, camera, index, flip)
-        pyramid = build_pyramid(images, opts.num_scales)
-        color_aug = None
-        if jitter is not None:  # OpenCV's colour ops want channels last
-            color_aug = apply_jitter(images.transpose(0, 2, 3, 1), jitter).transpose(0, 3, 1, 2)
+        pyramid = build_pyramid(images, opts.num_scales, opts.resize)
 
         if opts.K_normalised is not None:
             K_norm = np.array(opts.K_normalised, np.float64)
@@ -154,20 +152,21 @@ class FrameDataset(Dataset):
         K[0, :3] = K_norm[0] * opts.width
         K[1, :3] = K_norm[1] * opts.height
 
+        color = [_channels_first(level) for level in pyramid]
         item: dict[str, Any] = {
-            "color": [torch.from_numpy(level) for level in pyramid],
-            "color_aug": _to_tensor(color_aug) if color_aug is not None else None,
+            "color": color,
+            # not jittered: the very tensor color[0] (batching copies it anyway)
+            "color_aug": _channels_first(jitter_uint8(images, jitter)) if jitter is not None else color[0],
             "K": torch.from_numpy(K),
             "index": index,
             "flipped": flip,
         }
-        if item["color_aug"] is None:  # not jittered: the same tensor (batching copies it anyway)
-            item["color_aug"] = item["color"][0]
 
         if opts.stereo:
             partner_camera = source.camera(index, partner=True)
             partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
-            item["stereo_color"] = [torch.from_numpy(level[0]) for level in build_pyramid(partner, opts.num_scales)]
+            item["stereo_color"] = [_channels_first(level)[0]
+                                    for level in build_pyramid(partner, opts.num_scales, opts.resize)]
             T = np.eye(4, dtype=np.float32)
             baseline = camera.baseline if opts.stereo_baseline is None else \
                 float(np.copysign(opts.stereo_baseline, camera.baseline))
@@ -186,7 +185,7 @@ class FrameDataset(Dataset):
                 item["depth_target"] = torch.from_numpy(target[None])
             if opts.with_depth:
                 item["depth_gt"] = torch.from_numpy(np.ascontiguousarray(depth, np.float32)[None])
-        return item
+        return images_to_float(item)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -294,6 +293,7 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         stereo=method.supervision == "stereo" and not test,
         depth_target=method.supervision == "depth" and not test,
         with_depth=with_depth,
+        resize=cfg.data.resize,
         stereo_baseline=MONODEPTH2_STEREO_BASELINE if method.stereo_baseline == "monodepth2" else None,
         K_normalised=fixed_intrinsics(cfg),
     )

@@ -20,7 +20,7 @@ cv2.setNumThreads(0)
 cv2.ocl.setUseOpenCL(False)
 
 __all__ = ["read_rgb", "read_bgr", "image_size", "png_size", "file_image_size", "read_uint16_png", "read_label_png", "resize_image",
-           "prepare_image", "VOC_COLORMAP"]
+           "RESIZE_METHODS", "prepare_image", "VOC_COLORMAP"]
 
 
 def read_rgb(path: str | Path) -> np.ndarray:
@@ -147,17 +147,29 @@ def _colours_to_indices(rgb: np.ndarray, path: Path) -> np.ndarray:
     return out
 
 
-def resize_image(image: np.ndarray, height: int, width: int) -> np.ndarray:
-    """Resize (H0,W0,C) or (H0,W0) to (height,width) (the one resize of the project's images).
+RESIZE_METHODS = ("lanczos", "area")
+"""``data.resize``: ``lanczos`` (the authors': PIL's antialiased Lanczos, every pyramid level from
+the one above) or ``area`` (OpenCV area averaging, a 2x2 box pyramid)."""
 
-    Shrinking is area averaging (``INTER_AREA``). For a factor between 1 and 2 (KITTI's
-    1242x375 -> 640x192) it runs as a bilinear resample to twice the target followed by the exact
-    2x2 area average, which gives the same image (within one grey level) 2-3x faster than OpenCV's
-    fractional area path. Enlarging is bilinear.
+
+def resize_image(image: np.ndarray, height: int, width: int, method: str = "lanczos") -> np.ndarray:
+    """Resize (H0,W0,C) or (H0,W0) uint8 to (height,width) (the one resize of the project's images).
+
+    ``lanczos``: Pillow's ``Image.resize(..., Image.LANCZOS)`` (= ``ANTIALIAS``, what the authors'
+    ``transforms.Resize`` calls): a Lanczos-3 kernel whose support grows with the shrink factor,
+    so it antialiases (OpenCV's ``INTER_LANCZOS4`` has a fixed 8x8 support and aliases: on the
+    mini world's 416x128 -> 192x64 frames it differs from Pillow's by 2.9 grey levels on average,
+    which is why it is not used). ``area``: area averaging (for a factor between 1 and 2 as a
+    bilinear resample to twice the target and the exact 2x2 average, 2-3x faster than OpenCV's
+    fractional area path); enlarging is bilinear.
     """
     h0, w0 = image.shape[:2]
     if (h0, w0) == (height, width):
         return image
+    if method == "lanczos":
+        return _pil_lanczos(image, height, width)
+    if method != "area":
+        raise ValueError(f"resize_image: method must be one of {', '.join(RESIZE_METHODS)}, got {method!r}")
     if height <= h0 and width <= w0:
         if h0 < 2 * height and w0 < 2 * width:
             double = cv2.resize(image, (2 * width, 2 * height), interpolation=cv2.INTER_LINEAR)
@@ -166,11 +178,21 @@ def resize_image(image: np.ndarray, height: int, width: int) -> np.ndarray:
     return cv2.resize(image, (width, height), interpolation=cv2.INTER_LINEAR)
 
 
-def prepare_image(image: np.ndarray, height: int, width: int) -> torch.Tensor:
-    """(H0,W0,3) uint8 RGB -> (1,3,height,width) float32 in [0,1], resized as in training."""
+def _pil_lanczos(image: np.ndarray, height: int, width: int) -> np.ndarray:
+    from PIL import Image
+
+    if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3):
+        raise ValueError(f"resize_image: lanczos takes (H,W) or (H,W,3) uint8, got {image.shape} {image.dtype}")
+    resized = Image.fromarray(np.ascontiguousarray(image)).resize((width, height), Image.Resampling.LANCZOS)
+    return np.asarray(resized)
+
+
+def prepare_image(image: np.ndarray, height: int, width: int, method: str = "lanczos") -> torch.Tensor:
+    """(H0,W0,3) uint8 RGB -> (1,3,height,width) float32 in [0,1], resized as in training
+    (``method``: ``cfg.data.resize``)."""
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
         raise ValueError(f"prepare_image: expected (H,W,3) uint8 RGB, got {image.shape} {image.dtype}")
-    resized = resize_image(image, height, width)
+    resized = resize_image(image, height, width, method)
     tensor = torch.from_numpy(np.ascontiguousarray(resized.transpose(2, 0, 1)))
     return tensor.unsqueeze(0).float().div_(255.0)
 

@@ -102,13 +102,14 @@ def load_variant(cfg: Any, device: torch.device | str | None = None) -> LoadedVa
 @torch.no_grad()
 def predict_depths(depth_net: torch.nn.Module, images: Sequence[np.ndarray], height: int,
                    width: int, device: torch.device | str = "cpu",
-                   flip: bool = False) -> list[np.ndarray]:
-    """Depth maps (height,width) float32 for a batch of (H0,W0,3) uint8 RGB images."""
+                   flip: bool = False, resize: str = "lanczos") -> list[np.ndarray]:
+    """Depth maps (height,width) float32 for a batch of (H0,W0,3) uint8 RGB images, resized to the
+    network with ``resize`` (``cfg.data.resize``, as in training)."""
     from dipe.data import prepare_image
 
     if not images:
         return []
-    batch = torch.cat([prepare_image(image, height, width) for image in images]).to(device)
+    batch = torch.cat([prepare_image(image, height, width, resize) for image in images]).to(device)
     depth = depth_net.predict_depth(batch)[:, 0]
     if not flip:
         return list(depth.float().cpu().numpy())
@@ -122,7 +123,7 @@ def predict_depths(depth_net: torch.nn.Module, images: Sequence[np.ndarray], hei
 @torch.no_grad()
 def predict_snippet_poses(pose_net: torch.nn.Module, images: np.ndarray, frame_ids: Sequence[int],
                           pose_input: str, height: int, width: int,
-                          device: torch.device | str = "cpu") -> np.ndarray:
+                          device: torch.device | str = "cpu", resize: str = "lanczos") -> np.ndarray:
     """(L,4,4) camera-to-first poses of a snippet (L,H0,W0,3) uint8 from the pose network.
 
     Each window (``pose_windows``) is one network call, batched together; its ``T_{c→s}`` from
@@ -133,7 +134,7 @@ def predict_snippet_poses(pose_net: torch.nn.Module, images: np.ndarray, frame_i
 
     length = len(images)
     windows = pose_windows(length, frame_ids, pose_input)
-    tensors = [prepare_image(np.asarray(image), height, width).to(device) for image in images]
+    tensors = [prepare_image(np.asarray(image), height, width, resize).to(device) for image in images]
     offsets = windows[0].offsets
     frames = {o: torch.cat([tensors[w.center + o] for w in windows]) for o in offsets}
     transforms = predict_poses(pose_net, frames, list(offsets), pose_input)

@@ -78,7 +78,8 @@ def _depth_stream(cfg: Any, loaded: Any, samples: Iterable[Any], desc: str,
     batch_size = max(1, int(cfg.train.batch_size))
     for batch in _batched(_progress(samples, desc, progress), batch_size):
         preds = predict_depths(loaded.depth, [s.image for s in batch], loaded.height,
-                               loaded.width, loaded.device, bool(cfg.evaluate.flip_post_process))
+                               loaded.width, loaded.device, bool(cfg.evaluate.flip_post_process),
+                               cfg.data.resize)
         yield from zip(batch, (pred * factor if factor != 1.0 else pred for pred in preds))
 
 
@@ -154,7 +155,7 @@ def _run_odometry(cfg: Any, loaded: Any, progress: bool) -> dict:
         for snippet in _progress(snippets, f"odometry {sequence:02d}", progress):
             pred = predict_snippet_poses(loaded.pose, snippet.images, cfg.method.frames,
                                          cfg.method.pose_input, loaded.height, loaded.width,
-                                         loaded.device)
+                                         loaded.device, cfg.data.resize)
             protocol.add(snippet.poses, pred)
         sequences[f"{sequence:02d}"] = protocol.summary(**_bootstrap_args(cfg))
     return {"sequences": sequences, "snippet_length": SNIPPET_LENGTH,
