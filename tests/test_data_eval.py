@@ -177,9 +177,9 @@ def odometry(tmp_path):
     return tmp_path
 
 
-def test_odometry_snippets_are_every_run_of_five_frames_with_their_poses(odometry):
+def test_odometry_snippets_are_the_authors_range_n_minus_5_with_their_poses(odometry):
     snippets = list(odometry_snippets(make_cfg(odometry), 9, length=5))
-    assert len(snippets) == 8 - 5 + 1
+    assert len(snippets) == 8 - 5  # starts range(N - 5): the run ending on the last frame is left out
     for start, snippet in enumerate(snippets):
         assert snippet.start == start
         assert snippet.images.shape == (5, ODOM_SIZE[1], ODOM_SIZE[0], 3)

@@ -168,7 +168,7 @@ def test_benchmark_cityscapes_and_odometry(world, out):
     frames = cfg.synthetic.odometry.frames_per_sequence
     for seq in ("09", "10"):
         s = odom["sequences"][seq]
-        assert s["num_snippets"] == frames - 5 + 1
+        assert s["num_snippets"] == frames - 5  # the authors' range(N - 5)
         assert s["ate_mean"] >= 0 and s["ate_std"] >= 0 and 0 <= s["re_mean"] <= np.pi
     assert _read(cfg, "odometry")["sequences"]["09"]["ate_mean"] == pytest.approx(
         odom["sequences"]["09"]["ate_mean"])

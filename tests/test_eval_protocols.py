@@ -12,7 +12,7 @@ from dipe.evaluate.bootstrap import bootstrap_intervals, resample_counts
 from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
 from dipe.evaluate.eigen import (EigenProtocol, eigen_crop, median_ratio, ratio_stats,
                                  resize_prediction, scale_and_clamp, scaling_for, valid_mask)
-from dipe.evaluate.odometry import (OdometryProtocol, Window, chain_snippet, pose_windows,
+from dipe.evaluate.odometry import (OdometryProtocol, Window, average_poses, fuse_windows, pose_windows,
                                     relative_to_first, snippet_errors)
 from dipe.evaluate.postprocess import flip_post_process
 from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol, weighted_region_mean
@@ -205,11 +205,47 @@ def _edges(poses_c2w, windows, scale=1.0):
 
 def test_pose_windows_cover_the_snippet():
     assert pose_windows(5, [0, -1, 1], "pairs") == [Window(k, (0, 1)) for k in range(4)]
-    assert [w.center for w in pose_windows(5, [0, -1, 1], "all")] == [1, 3]
+    # the authors: a window centred on every frame whose window fits in the snippet
+    assert [w.center for w in pose_windows(5, [0, -1, 1], "all")] == [1, 2, 3]
     assert [w.center for w in pose_windows(5, [0, -2, -1, 1, 2], "all")] == [2]
-    assert [w.center for w in pose_windows(6, [0, -1, 1], "all")] == [1, 3, 4]
+    assert [w.center for w in pose_windows(6, [0, -1, 1], "all")] == [1, 2, 3, 4]
     with pytest.raises(ValueError, match="spans 5 frames"):
         pose_windows(3, [0, -2, -1, 1, 2], "all")
+    with pytest.raises(ValueError, match="consecutive"):
+        pose_windows(5, [0, -2, 2], "all")
+
+
+def _translation(x: float, angle_z: float = 0.0) -> np.ndarray:
+    T = np.eye(4)
+    c, s = math.cos(angle_z), math.sin(angle_z)
+    T[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    T[0, 3] = x
+    return T
+
+
+def test_three_frame_windows_average_their_overlapping_steps_by_hand():
+    """Windows centred on frames 1, 2, 3 of a 5-frame snippet, pure x translations. As local
+    steps (pose of k+1 in k's frame): window 1 says 0->1: 1.0, 1->2: 1.2; window 2 says 1->2:
+    0.8, 2->3: 1.0; window 3 says 2->3: 1.4, 3->4: 1.0. Averaged: 1.0, 1.0, 1.2, 1.0, so the
+    camera-to-first x positions are 0, 1, 2, 3.2, 4.2. Edges are T_{c->s} = inv(pose of s in c)."""
+    steps = {1: {-1: 1.0, 1: 1.2}, 2: {-1: 0.8, 1: 1.0}, 3: {-1: 1.4, 1: 1.0}}
+    edges = []
+    for c, d in steps.items():
+        edges.append((c, c - 1, _translation(d[-1])))  # pose of c-1 in c: -d, so T = inv = +d
+        edges.append((c, c + 1, _translation(-d[1])))  # pose of c+1 in c: +d, so T = -d
+    poses = fuse_windows(5, edges)
+    np.testing.assert_allclose(poses[:, 0, 3], [0, 1, 2, 3.2, 4.2], atol=1e-12)
+    np.testing.assert_allclose(poses[:, :3, :3], np.broadcast_to(np.eye(3), (5, 3, 3)), atol=1e-12)
+    with pytest.raises(ValueError, match="3->4"):
+        fuse_windows(5, edges[:4])
+
+
+def test_pose_average_means_translations_and_rotations_about_one_axis():
+    # two rotations about z by 0.1 and 0.3 rad average to 0.2 rad; translations to their mean
+    avg = average_poses(np.stack([_translation(1.0, 0.1), _translation(2.0, 0.3)]))
+    np.testing.assert_allclose(avg, _translation(1.5, 0.2), atol=1e-9)
+    single = _translation(0.7, -0.4)
+    np.testing.assert_allclose(average_poses(single[None]), single, atol=1e-12)
 
 
 @pytest.mark.parametrize("frames,pose_input", [([0, -1, 1], "pairs"), ([0, -1, 1], "all"),
@@ -218,10 +254,10 @@ def test_chained_true_relative_poses_reproduce_the_snippet(frames, pose_input):
     origin = np.linalg.inv(_pose(np.random.default_rng(5), 3.0))  # any world frame
     world = origin[None] @ _trajectory(5, seed=3)
     windows = pose_windows(5, frames, pose_input)
-    chained = chain_snippet(5, _edges(world, windows))
+    chained = fuse_windows(5, _edges(world, windows))
     np.testing.assert_allclose(chained, relative_to_first(world), atol=1e-10)
     # every translation scaled by one factor: ATE and rotation error stay zero
-    scaled = chain_snippet(5, _edges(world, windows, scale=0.02))
+    scaled = fuse_windows(5, _edges(world, windows, scale=0.02))
     ate_value, re_value = snippet_errors(relative_to_first(world), scaled)
     assert ate_value == pytest.approx(0.0, abs=1e-10) and re_value == pytest.approx(0.0, abs=1e-7)
 
@@ -241,9 +277,9 @@ def test_odometry_summary_mean_and_std_over_snippets():
     assert out["num_snippets"] == 2 and len(out["intervals"]["ate_mean"]) == 2
 
 
-def test_chain_reports_unconnected_frames():
-    with pytest.raises(ValueError, match=r"\[2\]"):
-        chain_snippet(3, [(0, 1, np.eye(4))])
+def test_fusion_reports_steps_in_no_window():
+    with pytest.raises(ValueError, match=r"1->2"):
+        fuse_windows(3, [(0, 1, np.eye(4))])
 
 
 # ---------------------------------------------------------------- bootstrap, post-processing

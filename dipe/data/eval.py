@@ -221,8 +221,10 @@ def eval_samples(cfg: Any, protocol: str) -> Iterator[EvalSample]:
 
 
 def odometry_snippets(cfg: Any, sequence: int, length: int = 5) -> Iterator[OdometrySnippet]:
-    """Every run of ``length`` consecutive frames of ``sequence`` (image_2), with the ground-truth
-    poses (camera-to-world) and the left camera's K; N frames give N - length + 1 snippets."""
+    """The runs of ``length`` consecutive frames of ``sequence`` (image_2) starting at frames
+    ``0 … N - length - 1``, with the ground-truth poses (camera-to-world) and the left camera's K:
+    N frames give N - length snippets, the authors' ``range(N - length)`` (the run ending on the
+    last frame is not evaluated)."""
     if length < 2:
         raise ValueError(f"odometry_snippets: length must be >= 2, got {length}")
     root = _require_folder(cfg, "kitti_odometry")
@@ -240,6 +242,6 @@ def odometry_snippets(cfg: Any, sequence: int, length: int = 5) -> Iterator[Odom
     window: deque[np.ndarray] = deque(maxlen=length)
     for frame in range(len(poses)):
         window.append(read_rgb(odometry_image_path(root, sequence, frame, 2, ext)))
-        if len(window) == length:
-            start = frame - length + 1
+        start = frame - length + 1
+        if len(window) == length and start < len(poses) - length:
             yield OdometrySnippet(np.stack(window), poses[start:frame + 1].copy(), K, start)

@@ -7,11 +7,16 @@ Per snippet of ``L`` (5) consecutive frames:
 * Prediction: the pose network runs on *windows* of the snippet, each giving ``T_{c→s}`` (the
   transform taking points from the window's target camera c to camera s, the convention of
   ``dipe.nets.predict_poses`` and of the warping ``p_s ~ K T_{t→s} D K⁻¹ p_t``). The windows
-  (``pose_windows``): for a pair network, every consecutive pair ``(k, k+1)``, chained — the
-  Monodepth2 "pairs" evaluation; for an all-frames network with offsets ``O`` (e.g. {−1,0,1} or
-  {−2..2}), windows centred so that consecutive windows share one frame and together cover the
-  snippet (3 frames: centres 1 and 3; 5 frames: the single centre 2). ``chain_snippet`` then
-  composes the camera-to-first poses ``C_s = C_c @ inv(T_{c→s})``.
+  (``pose_windows``), as the authors' evaluation (``evaluate_kitti.py``): for a pair network,
+  every consecutive pair ``(k, k+1)``; for an all-frames network with offsets ``O`` (e.g.
+  {−1,0,1} or {−2..2}), a window centred on *every* frame whose window fits in the snippet
+  (3 frames: centres 1, 2, 3; 5 frames: the single centre 2). ``fuse_windows`` turns each
+  window into the local poses of its consecutive frames, averages the estimates that several
+  windows give of one step (translations by their mean, rotations by the authors' iterative mean
+  on SO(3): from the first, five steps of ``R ← R exp(mean_i log(Rᵀ R_i))``) and chains them
+  into the camera-to-first poses — the authors' ``local_poses_to_odometry`` / ``average_poses``.
+* Snippets: the ones starting at frames ``0 … N−6`` of an N-frame sequence (the authors'
+  ``range(N − 5)``; the last possible one is not used).
 * Errors: ``dipe.evaluate.metrics.ate`` of the positions (first-frame alignment and one
   least-squares scale per snippet) and ``rotation_error`` of the rotations; mean ± std (population
   std, as the reference code prints it) over the snippets of a sequence.
@@ -29,10 +34,13 @@ from dipe.evaluate.bootstrap import bootstrap_intervals
 from dipe.evaluate.metrics import ate, rotation_error
 
 __all__ = ["TEST_SEQUENCES", "SNIPPET_LENGTH", "Window", "relative_to_first", "pose_windows",
-           "chain_snippet", "snippet_errors", "OdometryProtocol"]
+           "average_rotations", "average_poses", "fuse_windows", "snippet_errors",
+           "OdometryProtocol"]
 
 TEST_SEQUENCES: tuple[int, ...] = (9, 10)
 SNIPPET_LENGTH = 5
+ROTATION_MEAN_ITERATIONS = 5  # the authors' average_rotations
+
 
 
 def relative_to_first(poses: np.ndarray) -> np.ndarray:
@@ -53,11 +61,12 @@ class Window:
 
 
 def pose_windows(length: int, frame_ids: Sequence[int], pose_input: str) -> list[Window]:
-    """The windows that cover a snippet of ``length`` frames for a pose network.
+    """The windows of a snippet of ``length`` frames for a pose network.
 
     ``pose_input == "pairs"``: ``Window(k, (0, 1))`` for k = 0 … length−2 (consecutive pairs).
-    ``"all"``: the network takes every frame of ``frame_ids`` (offsets around the target);
-    windows with one shared frame between neighbours, the last shifted inside the snippet.
+    ``"all"``: the network takes every frame of ``frame_ids`` (offsets around the target, which
+    must be consecutive integers); one window centred on every frame whose window fits inside
+    the snippet.
     """
     if pose_input == "pairs":
         return [Window(k, (0, 1)) for k in range(length - 1)]
@@ -70,38 +79,77 @@ def pose_windows(length: int, frame_ids: Sequence[int], pose_input: str) -> list
                          f"the {length}-frame snippet")
     if hi == lo:
         raise ValueError(f"method.frames = {list(frame_ids)}: a pose network needs a source frame")
-    windows, center = [], -lo
-    while True:
-        windows.append(Window(center, offsets))
-        if center + hi >= length - 1:
-            return windows
-        center = min(center + (hi - lo), length - 1 - hi)
+    if sorted(offsets) != list(range(lo, hi + 1)):
+        raise ValueError(f"method.frames = {list(frame_ids)}: the odometry protocol needs consecutive "
+                         "frames (every step of the snippet inside a window)")
+    return [Window(center, offsets) for center in range(-lo, length - hi)]
 
 
-def chain_snippet(length: int, edges: Sequence[tuple[int, int, np.ndarray]]) -> np.ndarray:
-    """Camera-to-first poses (length,4,4) from relative transforms.
+def _so3_exp(w: np.ndarray) -> np.ndarray:
+    """(3,) axis-angle -> (3,3) rotation (Rodrigues)."""
+    theta = float(np.linalg.norm(w))
+    k = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if theta < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + np.sin(theta) / theta * k + (1 - np.cos(theta)) / theta**2 * k @ k
 
-    ``edges``: ``(c, s, T)`` with T (4,4) taking points from camera c to camera s (``T_{c→s}``).
-    Starting from ``C_0 = I``: ``C_s = C_c @ inv(T)`` when c is known, ``C_c = C_s @ T`` when s is.
-    The first edge that reaches a frame decides it. Raises if a frame is not reached.
+
+def _so3_log(R: np.ndarray) -> np.ndarray:
+    """(3,3) rotation -> (3,) axis-angle (angle in [0, pi))."""
+    cos = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    theta = float(np.arccos(cos))
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if theta < 1e-12:
+        return 0.5 * v
+    return theta / (2.0 * np.sin(theta)) * v
+
+
+def average_rotations(rotations: np.ndarray) -> np.ndarray:
+    """(n,3,3) -> (3,3): the authors' mean on SO(3), starting from the first rotation, five steps
+    of ``R <- R exp(mean_i log(R^T R_i))``; one rotation is returned as it is."""
+    rotations = np.asarray(rotations, dtype=np.float64)
+    R = rotations[0]
+    if len(rotations) == 1:
+        return R
+    for _ in range(ROTATION_MEAN_ITERATIONS):
+        R = R @ _so3_exp(np.mean([_so3_log(R.T @ Ri) for Ri in rotations], axis=0))
+    return R
+
+
+def average_poses(poses: np.ndarray) -> np.ndarray:
+    """(n,4,4) -> (4,4): translations averaged, rotations by ``average_rotations``."""
+    poses = np.asarray(poses, dtype=np.float64)
+    out = np.eye(4)
+    out[:3, 3] = poses[:, :3, 3].mean(axis=0)
+    out[:3, :3] = average_rotations(poses[:, :3, :3])
+    return out
+
+
+def fuse_windows(length: int, edges: Sequence[tuple[int, int, np.ndarray]]) -> np.ndarray:
+    """Camera-to-first poses (length,4,4) from every window's transforms, the authors' fusion.
+
+    ``edges``: ``(c, s, T)`` with T (4,4) taking points from a window's centre c to camera s
+    (``T_{c→s}``); the edges of one centre form one window. In each window the pose of frame s
+    in the centre's frame is ``C_s = inv(T_{c→s})`` (``C_c = I``) and the local pose of each step
+    k → k+1 between its frames is ``inv(C_k) C_{k+1}``; every step's estimates are averaged
+    (``average_poses``) and chained from ``I``. Raises naming a step no window covers.
     """
-    poses: dict[int, np.ndarray] = {0: np.eye(4)}
-    adjacency: dict[int, list[tuple[int, np.ndarray]]] = {}
+    windows: dict[int, dict[int, np.ndarray]] = {}
     for c, s, t in edges:
-        t = np.asarray(t, dtype=np.float64)
-        adjacency.setdefault(c, []).append((s, np.linalg.inv(t)))  # pose of s in c's frame
-        adjacency.setdefault(s, []).append((c, t))  # pose of c in s's frame
-    queue = deque([0])
-    while queue:
-        a = queue.popleft()
-        for b, pose_b_in_a in adjacency.get(a, []):
-            if b not in poses:
-                poses[b] = poses[a] @ pose_b_in_a
-                queue.append(b)
-    missing = [k for k in range(length) if k not in poses]
+        windows.setdefault(int(c), {int(c): np.eye(4)})[int(s)] = np.linalg.inv(np.asarray(t, np.float64))
+    steps: dict[int, list[np.ndarray]] = {}
+    for poses in windows.values():
+        frames = sorted(poses)
+        for a, b in zip(frames[:-1], frames[1:]):
+            if b == a + 1:
+                steps.setdefault(a, []).append(np.linalg.inv(poses[a]) @ poses[b])
+    missing = [f"{k}->{k + 1}" for k in range(length - 1) if k not in steps]
     if missing:
-        raise ValueError(f"chain_snippet: frames {missing} are not connected to frame 0")
-    return np.stack([poses[k] for k in range(length)])
+        raise ValueError(f"fuse_windows: steps {', '.join(missing)} are in no window")
+    out = [np.eye(4)]
+    for k in range(length - 1):
+        out.append(out[-1] @ average_poses(np.stack(steps[k])))
+    return np.stack(out)
 
 
 def snippet_errors(gt_relative: np.ndarray, pred_relative: np.ndarray) -> tuple[float, float]:

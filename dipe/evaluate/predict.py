@@ -7,7 +7,7 @@
   ``dipe.data.prepare_image`` (the resize training uses) and ``depth.predict_depth``; optionally
   with flip post-processing (``dipe.evaluate.postprocess``, on disparity).
 * ``predict_snippet_poses``: a snippet (L,H0,W0,3) -> (L,4,4) camera-to-first poses from the pose
-  network's windows (``dipe.evaluate.odometry.pose_windows``) chained together.
+  network's windows (``dipe.evaluate.odometry.pose_windows``), fused as the authors do.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
-from dipe.evaluate.odometry import chain_snippet, pose_windows
+from dipe.evaluate.odometry import fuse_windows, pose_windows
 from dipe.evaluate.postprocess import flip_post_process
 
 __all__ = ["LoadedVariant", "checkpoint_path", "load_variant", "predict_depths",
@@ -127,7 +127,7 @@ def predict_snippet_poses(pose_net: torch.nn.Module, images: np.ndarray, frame_i
     """(L,4,4) camera-to-first poses of a snippet (L,H0,W0,3) uint8 from the pose network.
 
     Each window (``pose_windows``) is one network call, batched together; its ``T_{c→s}`` from
-    ``dipe.nets.predict_poses`` become the edges that ``chain_snippet`` composes.
+    ``dipe.nets.predict_poses`` go to ``fuse_windows`` (overlapping estimates averaged, chained).
     """
     from dipe.data import prepare_image
     from dipe.nets import predict_poses
@@ -143,4 +143,4 @@ def predict_snippet_poses(pose_net: torch.nn.Module, images: np.ndarray, frame_i
         t = t.double().cpu().numpy()
         for k, w in enumerate(windows):
             edges.append((w.center, w.center + int(s), t[k]))
-    return chain_snippet(length, edges)
+    return fuse_windows(length, edges)
