@@ -58,8 +58,9 @@ def random_state(shapes: dict[str, tuple[int, ...]], seed: int = 0) -> dict[str,
     return state
 
 
-# The authors' released layout (Monodepth2 format) of a ResNet-18 depth decoder and pair-mode pose
-# decoder, written out from the documented architecture: (key prefix, weight shape).
+# The authors' layout of a ResNet-18 depth decoder and pair-mode pose decoder, written out from
+# their networks/depth_decoder.py and pose_decoder.py (PoseDecoder(num_ch_enc, num_poses=1, 1) in
+# their evaluate_kitti.py for pairs): (key prefix, weight shape).
 AUTHORS_DEPTH_LAYOUT = {
     "decoder.0.conv.conv": (256, 512, 3, 3),   # upconv(4,0): encoder 512 -> 256
     "decoder.1.conv.conv": (256, 512, 3, 3),   # upconv(4,1): 256 + skip 256
@@ -80,8 +81,9 @@ AUTHORS_POSE_LAYOUT = {
     "net.0": (256, 512, 1, 1),   # squeeze
     "net.1": (256, 256, 3, 3),
     "net.2": (256, 256, 3, 3),
-    "net.3": (12, 256, 1, 1),    # 6 x 2 outputs in pair mode (only the first is used)
+    "net.3": (6, 256, 1, 1),     # 6 x 1 pose in pair mode (the DiPE authors' decoder)
 }
+MONODEPTH2_PAIR_OUTPUT = (12, 256, 1, 1)  # Monodepth2's own pair decoder: 6 x 2, the first used
 
 
 def layout_state(layout: dict[str, tuple[int, ...]], seed: int) -> dict[str, torch.Tensor]:
@@ -298,9 +300,9 @@ def test_foreign_authors_checkpoint_maps_each_module_to_its_place(tmp_path):
     depth["decoder.13.conv.bias"].fill_(-2.0)  # scale 3 -> sigmoid(-2)
     pose_encoder = {f"encoder.{k}": v for k, v in random_state(torchvision_resnet18_shapes(), 5).items()}
     pose_encoder["encoder.conv1.weight"] = torch.randn(64, 6, 7, 7)
-    pose = layout_state(AUTHORS_POSE_LAYOUT, 6)
+    pose = layout_state({**AUTHORS_POSE_LAYOUT, "net.3": MONODEPTH2_PAIR_OUTPUT}, 6)
     pose["net.3.weight"].zero_()
-    pose["net.3.bias"].copy_(torch.arange(12.0))  # the first six belong to the pair's motion
+    pose["net.3.bias"].copy_(torch.arange(12.0))  # Monodepth2's layout: the first six are the pair's
     for name, state in [("encoder.pth", encoder), ("depth.pth", depth),
                         ("pose_encoder.pth", pose_encoder), ("pose.pth", pose)]:
         torch.save(state, tmp_path / name)

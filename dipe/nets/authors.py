@@ -12,14 +12,17 @@ The authors built on Monodepth2 and released its checkpoint format: a folder wit
 - ``pose_encoder.pth``: the pose encoder (keys ``encoder.<torchvision name>``, first convolution
   over 3N channels);
 - ``pose.pth``: the pose decoder, a ``ModuleList`` named ``net``: ``net.0`` squeeze (1x1),
-  ``net.1``, ``net.2`` (3x3), ``net.3`` the 1x1 output over ``6 * m`` channels. In pair mode
-  Monodepth2 builds ``m = 2`` and uses only the first six channels; we keep those.
+  ``net.1``, ``net.2`` (3x3), ``net.3`` the 1x1 output over ``6 * m`` channels, ``m`` the poses
+  predicted. The DiPE authors' decoder (``networks/pose_decoder.py``, built in their
+  ``evaluate_kitti.py`` as ``PoseDecoder(num_ch_enc, num_poses, 1)``) has ``m = 1`` for pairs and
+  ``m = N - 1`` for an N-frame input: that is what ``save_authors_checkpoint`` writes. Monodepth2's
+  own pair decoder has ``m = 2`` and uses only the first six channels: ``load_authors_checkpoint``
+  reads both, keeping the first ``6 * m`` channels.
 
-What is assumed (their code was not consulted; this follows the format as documented): the block
-order above, the decoder channel widths (16, 32, 64, 128, 256), the encoder input normalisation
-``(x - 0.45)/0.225``, ELU activations, nearest upsampling, and a spatial mean x 0.01 in the pose
-decoder. The mapping is the explicit tables :data:`DEPTH_DECODER_KEYS` and
-:data:`POSE_DECODER_KEYS`.
+Checked against the authors' ``networks/depth_decoder.py`` and ``pose_decoder.py``: the block
+order above, the decoder channel widths (16, 32, 64, 128, 256), nearest upsampling, and the pose
+decoder's spatial mean x 0.01 viewed as ``(B, m, 1, 6)``, axis-angle first. The mapping is the
+explicit tables :data:`DEPTH_DECODER_KEYS` and :data:`POSE_DECODER_KEYS`.
 """
 
 from __future__ import annotations
@@ -159,7 +162,8 @@ def save_authors_checkpoint(models, folder: str | Path, height: int, width: int,
                             use_stereo: bool = False) -> Path:
     """Write ``models`` (a :class:`dipe.nets.Models` with a :class:`DepthNet`) as an authors'-layout
     folder (``encoder.pth``, ``depth.pth`` and, with a pose network, ``pose_encoder.pth``,
-    ``pose.pth``). Depth heads must cover scales 0..3, as in the released models."""
+    ``pose.pth``, its output over 6 channels per predicted pose as the DiPE authors' decoder: 6
+    for pairs). Depth heads must cover scales 0..3, as in the released models."""
     folder = Path(folder)
     depth = models.depth
     if not isinstance(depth, DepthNet) or depth.decoder.scales != [0, 1, 2, 3]:
@@ -177,10 +181,5 @@ def save_authors_checkpoint(models, folder: str | Path, height: int, width: int,
                           folder / "pose_encoder.pth")
         pose = {f"{theirs}.{leaf}": pose_state[f"{ours}.{leaf}"]
                 for theirs, ours in POSE_DECODER_KEYS for leaf in ("weight", "bias")}
-        if models.pose.num_input_images == 2 and models.pose.decoder.num_outputs == 1:
-            # pair mode: the released layout has two outputs; the second is unused (zeros here)
-            for leaf in ("weight", "bias"):
-                value = pose[f"net.3.{leaf}"]
-                pose[f"net.3.{leaf}"] = torch.cat([value, torch.zeros_like(value)])
         atomic_torch_save(pose, folder / "pose.pth")
     return folder
