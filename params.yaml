@@ -65,6 +65,7 @@ profiles:
       synthetic: false
       image_ext: .jpg
       num_workers: 8
+      stereo_train_split: eigen_full  # Monodepth2-S trains on Eigen-full, as Monodepth2 did
     train:
       height: 192
       width: 640

@@ -102,6 +102,9 @@ class DataConfig:
     # how images are resized to the network and down the pyramid: lanczos = Pillow's Lanczos,
     # each level from the one above (the authors'); area = OpenCV area averaging, 2x2 box pyramid
     resize: Literal["lanczos", "area"] = "lanczos"
+    # the KITTI split stereo-supervised variants (Monodepth2-S) train and validate on: eigen_zhou,
+    # or eigen_full as Monodepth2 did (the paper profile; the synthetic worlds have no eigen_full)
+    stereo_train_split: Literal["eigen_zhou", "eigen_full"] = "eigen_zhou"
 
     def path(self, name: str, base: str | Path | None = None) -> Path:
         """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""

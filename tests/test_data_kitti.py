@@ -195,6 +195,21 @@ def test_stereo_partner_and_transform(world):
     assert [s.shape for s in left["stereo_color"]] == [(3, NET_H >> r, NET_W >> r) for r in range(4)]
 
 
+def test_stereo_variants_train_on_eigen_full_when_the_profile_says_so(world):
+    cfg = make_cfg(world, "data.stereo_train_split=eigen_full", variant="monodepth2_s")
+    with pytest.raises(DatasetNotFoundError, match=r"eigen_full/train_files.txt"):
+        build_dataset(cfg, "train")
+    write_lines(world / "splits" / "eigen_full" / "train_files.txt", [f"{FOLDER} 4 l", f"{FOLDER} 2 r"])
+    dataset = build_dataset(cfg, "train", augment=False)
+    assert len(dataset) == 2 and _frame_ids(dataset[0]["color"][0]) == [4]
+    # a monocular variant under the same setting keeps Eigen-Zhou (3 lines)
+    assert len(build_dataset(make_cfg(world, "data.stereo_train_split=eigen_full"), "train")) == 3
+    from dipe.config import load_config
+    from tests.data_fixtures import REPO
+    assert load_config("monodepth2_s", "paper", params_path=REPO / "params.yaml").data.stereo_train_split == "eigen_full"
+    assert load_config("monodepth2_s", "mini", params_path=REPO / "params.yaml").data.stereo_train_split == "eigen_zhou"
+
+
 def test_missing_stereo_partner_is_named(world):
     (world / "kitti_raw" / FOLDER / "image_03" / "data" / f"{1:010d}.png").unlink()
     with pytest.raises(DataError, match=r"train_files.txt:1 .*stereo partner is missing: .*image_03"):

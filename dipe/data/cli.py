@@ -1,6 +1,6 @@
 """``python -m dipe data ...``: split lists, ground-truth export and dataset checks.
 
-    python -m dipe data splits --download [--trust-on-first-use] [--group eigen ...] [--force]
+    python -m dipe data splits --download [--group eigen ...] [--force]   (every file checksummed)
     python -m dipe data splits --from-cityscapes     (build the Cityscapes lists from the folder)
     python -m dipe data export-gt                    (<splits>/eigen/gt_depths.npz)
     python -m dipe data check [--split train ...]    (every sample's files exist; counts)
@@ -13,6 +13,7 @@ import sys
 
 from dipe.cli import add_common
 from dipe.config import load_config
+from dipe.errors import DipeInputError
 
 __all__ = ["add_arguments", "main"]
 
@@ -26,10 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="fetch Monodepth2's and the DiPE authors' lists and labels (checksummed)")
     mode.add_argument("--from-cityscapes", action="store_true",
                       help="write cityscapes/{train,val,test}_files.txt from the Cityscapes folder")
-    splits.add_argument("--trust-on-first-use", action="store_true",
-                        help="install files without a pinned SHA-256 and record the hash seen")
     splits.add_argument("--group", action="append", default=None,
-                        help="only these groups (eigen_zhou, eigen, benchmark, odom, cityscapes, motion_labels)")
+                        help="only these groups (eigen_zhou, eigen_full, eigen, benchmark, odom, cityscapes, "
+                             "motion_labels)")
     splits.add_argument("--force", action="store_true", help="download again files already recorded")
 
     export = sub.add_parser("export-gt", help="export the Eigen test ground truth (gt_depths.npz)")
@@ -41,11 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from dipe.data.errors import DataError
-
     try:
         return _run(args)
-    except DataError as err:
+    except DipeInputError as err:  # the project's input errors only: a bug keeps its traceback
         print(f"error: {err}", file=sys.stderr)
         return 2
 
@@ -56,10 +54,9 @@ def _run(args: argparse.Namespace) -> int:
         if args.download:
             from dipe.data.download import download_splits
 
-            result = download_splits(cfg.data_path, args.group, args.trust_on_first_use, args.force)
+            result = download_splits(cfg.data_path, args.group, args.force)
             print(f"installed {len(result['installed'])}, already present {len(result['skipped'])}, "
-                  f"hashes recorded on first use {len(result['recorded'])} "
-                  f"({cfg.data_path('splits') / 'splits.sha256'})")
+                  f"every SHA-256 matched its pinned value ({cfg.data_path('splits') / 'splits.sha256'})")
             return 0
         from dipe.data.splits import cityscapes_split_lines, write_split_file
 
@@ -75,11 +72,13 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     from dipe.data.datasets import build_dataset
 
+    failed = 0
     for split in args.split or ("train", "val", "test"):
         try:
             dataset = build_dataset(cfg, split)
-        except Exception as err:  # report every split, then fail
+        except DipeInputError as err:  # report every split, then fail
             print(f"{cfg.method.dataset} {split}: {err}", file=sys.stderr)
-            return 2
+            failed += 1
+            continue
         print(f"{cfg.method.dataset} {split}: {len(dataset)} samples, frames {list(dataset.options.offsets)}")
-    return 0
+    return 2 if failed else 0

@@ -50,7 +50,7 @@ MONODEPTH2_STEREO_BASELINE = 0.1
 """Monodepth2 trains stereo with this nominal baseline (its evaluation multiplies depth by 5.4)."""
 
 # cfg.method.dataset -> the data folder (cfg.data_path name) it reads
-DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
+DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_eigen_full": "kitti_raw", "kitti_benchmark": "kitti_raw",
                  "kitti_odometry": "kitti_odometry", "cityscapes": "cityscapes"}
 
 
@@ -210,14 +210,25 @@ def _split_lines(cfg: Any, dataset: str, split: str) -> list:
     return lines
 
 
+def split_dataset(cfg: Any) -> str:
+    """Whose split lists ``cfg`` trains and validates on: ``cfg.method.dataset``, except that
+    stereo-supervised KITTI variants read ``kitti_eigen_full`` when ``data.stereo_train_split``
+    says ``eigen_full`` (Monodepth2-S on the paper profile, as Monodepth2 trained it)."""
+    dataset = cfg.method.dataset
+    if (dataset == "kitti_eigen_zhou" and cfg.method.supervision == "stereo"
+            and cfg.data.stereo_train_split == "eigen_full"):
+        return "kitti_eigen_full"
+    return dataset
+
+
 def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSource:
-    """The FrameSource of ``split`` of ``cfg.method.dataset`` (or ``dataset``)."""
-    dataset = dataset or cfg.method.dataset
+    """The FrameSource of ``split`` of ``split_dataset(cfg)`` (or ``dataset``)."""
+    dataset = dataset or split_dataset(cfg)
     if dataset not in DATASET_ROOTS:
         raise DataError(f"unknown dataset {dataset!r}; known: {', '.join(DATASET_ROOTS)}")
     root = _require_folder(cfg, DATASET_ROOTS[dataset])
     lines = _split_lines(cfg, dataset, split)
-    if dataset in ("kitti_eigen_zhou", "kitti_benchmark"):
+    if dataset in ("kitti_eigen_zhou", "kitti_eigen_full", "kitti_benchmark"):
         kitti_depth = cfg.data_path("kitti_depth")
         return KittiRawSource(root, lines, cfg.data.image_ext,
                               kitti_depth=kitti_depth if kitti_depth.is_dir() else None,
@@ -234,7 +245,7 @@ def averaged_intrinsics(cfg: Any, dataset: str | None = None) -> tuple[tuple[flo
     """One normalised (3,3) K for the whole dataset (``intrinsics: averaged``, as Monodepth2):
     focal lengths averaged over the training samples' calibrations, principal point at the
     centre. Falls back to the test split's samples when there is no training list."""
-    dataset = dataset or cfg.method.dataset
+    dataset = dataset or split_dataset(cfg)
     key = (dataset, str(cfg.data_path("splits")), str(cfg.data_path(DATASET_ROOTS[dataset])))
     if key not in _AVERAGED:
         available = [s for s in ("train", "val", "test") if s in SPLIT_FILES[dataset]]

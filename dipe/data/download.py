@@ -5,11 +5,11 @@ The split lists of the real datasets are public files of Monodepth2 (nianticlabs
 motion-pattern labels of the Eigen test images). They are fetched from raw.githubusercontent.com
 at pinned commits, into the data folder (never into git).
 
-Checksums: a file is installed only when its SHA-256 matches a pinned value -- from the table
-below, or from the lock file ``<splits>/splits.sha256`` that an earlier download recorded. Where
-neither has a value (the table's ``None``: nobody has yet verified that file from this project),
-the command refuses unless ``--trust-on-first-use`` is given, which installs the file and records
-the hash it saw in the lock file, so every later download is verified against it.
+Checksums: every file is pinned. ``split_files.sha256`` beside this module holds the SHA-256 of
+each file as downloaded (computed from git snapshots of both repositories at the pinned commits);
+a file is installed only when what arrives matches, else it is refused and nothing is written for
+it. The lock file ``<splits>/splits.sha256`` records what was installed (so a second run skips
+it; ``--force`` fetches and verifies again).
 
 Nothing else in the project downloads anything.
 """
@@ -26,7 +26,8 @@ from dipe.data.errors import DataError
 from dipe.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["SplitFile", "SPLIT_DOWNLOADS", "download_splits", "read_lock", "LOCK_NAME",
-           "MONODEPTH2_COMMIT", "DIPE_COMMIT", "convert_cityscapes_list"]
+           "MONODEPTH2_COMMIT", "DIPE_COMMIT", "convert_cityscapes_list", "PINNED_CHECKSUMS",
+           "read_pinned_checksums"]
 
 LOCK_NAME = "splits.sha256"
 MONODEPTH2_COMMIT = "bd03a9ec1305082e80199bc2753ef5adb252e405"
@@ -53,39 +54,60 @@ def convert_cityscapes_list(data: bytes, source: str = "") -> bytes:
 
 @dataclass(frozen=True)
 class SplitFile:
-    """One published file: where it comes from, its pinned SHA-256 (None: not yet pinned), where
-    it goes (``folder`` is a cfg.data_path name, ``dest`` relative to it) and an optional
-    conversion into our format (the checksum is of the file as downloaded)."""
+    """One published file: where it comes from, its pinned SHA-256, where it goes (``folder`` is
+    a cfg.data_path name, ``dest`` relative to it) and an optional conversion into our format
+    (the checksum is of the file as downloaded)."""
 
     name: str
     url: str
-    sha256: str | None
+    sha256: str
     folder: str
     dest: str
     group: str
     convert: Callable[[bytes, str], bytes] | None = None
 
 
+PINNED_CHECKSUMS = Path(__file__).with_name("split_files.sha256")
+
+
+def read_pinned_checksums(path: Path = PINNED_CHECKSUMS) -> dict[str, str]:
+    """``<sha256>  <name>`` lines (``#`` comments) of the pinned checksum file -> {name: sha256}."""
+    out = {}
+    for line_no, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        parts = line.split(None, 1)
+        if len(parts) != 2 or len(parts[0]) != 64:
+            raise DataError(f"{path}:{line_no}: expected '<sha256>  <name>', got {line!r}")
+        out[parts[1].strip()] = parts[0].lower()
+    return out
+
+
 def _table() -> list[SplitFile]:
+    pinned = read_pinned_checksums()
     files = []
-    for path in ("eigen_zhou/train_files.txt", "eigen_zhou/val_files.txt", "eigen/test_files.txt",
+
+    def add(name: str, url: str, folder: str, dest: str, group: str, convert=None) -> None:
+        if name not in pinned:
+            raise DataError(f"{PINNED_CHECKSUMS}: no SHA-256 for {name!r}")
+        files.append(SplitFile(name, url, pinned[name], folder, dest, group, convert))
+
+    for path in ("eigen_zhou/train_files.txt", "eigen_zhou/val_files.txt",
+                 "eigen_full/train_files.txt", "eigen_full/val_files.txt", "eigen/test_files.txt",
                  "benchmark/train_files.txt", "benchmark/val_files.txt",
                  "odom/train_files.txt", "odom/val_files.txt",
                  "odom/test_files_09.txt", "odom/test_files_10.txt"):
-        files.append(SplitFile(f"monodepth2/{path}", f"{_MONODEPTH2}/{path}", None, "splits", path,
-                               path.split("/")[0]))
+        add(f"monodepth2/{path}", f"{_MONODEPTH2}/{path}", "splits", path, path.split("/")[0])
     for ours, theirs in (("train", "train"), ("val", "val"), ("test", "test")):
-        files.append(SplitFile(f"dipe/cityscapes/{theirs}_files.txt", f"{_DIPE}/cityscapes/{theirs}_files.txt",
-                               None, "splits", f"cityscapes/{ours}_files.txt", "cityscapes",
-                               convert_cityscapes_list))
+        add(f"dipe/cityscapes/{theirs}_files.txt", f"{_DIPE}/cityscapes/{theirs}_files.txt",
+            "splits", f"cityscapes/{ours}_files.txt", "cityscapes", convert_cityscapes_list)
     for i in range(1, EIGEN_TEST_IMAGES + 1):
-        files.append(SplitFile(f"dipe/kitti_eigen/labels/{i:03d}.png", f"{_DIPE}/kitti_eigen/labels/{i:03d}.png",
-                               None, "motion_labels", f"eigen/{i:03d}.png", "motion_labels"))
+        add(f"dipe/kitti_eigen/labels/{i:03d}.png", f"{_DIPE}/kitti_eigen/labels/{i:03d}.png",
+            "motion_labels", f"eigen/{i:03d}.png", "motion_labels")
     return files
 
 
-# The table (data, not code). sha256 None = not yet verified from this project: see the module
-# docstring; pin values here once they are known.
+# The table: every published file with its pinned SHA-256 (from split_files.sha256).
 SPLIT_DOWNLOADS: list[SplitFile] = _table()
 
 
@@ -117,14 +139,14 @@ def _fetch(url: str, timeout: float = 60.0) -> bytes:
 
 
 def download_splits(folders: Callable[[str], Path], groups: Iterable[str] | None = None,
-                    trust_on_first_use: bool = False, force: bool = False,
-                    table: list[SplitFile] | None = None, progress: bool = True) -> dict[str, list[str]]:
-    """Fetch, verify and install the published files.
+                    force: bool = False, table: list[SplitFile] | None = None,
+                    progress: bool = True) -> dict[str, list[str]]:
+    """Fetch, verify against the pinned SHA-256 and install the published files.
 
     ``folders(name)`` maps a folder name ("splits", "motion_labels") to its path (cfg.data_path).
-    Returns {"installed": [...], "skipped": [...], "recorded": [...]} (file names); raises a
-    DataError listing every file that was refused (unpinned without ``trust_on_first_use``, or a
-    checksum mismatch) after installing the others.
+    Returns {"installed": [...], "skipped": [...]} (file names; skipped: installed earlier with
+    the same pinned hash, per the lock file); raises a DataError listing every file whose
+    download did not match its pinned hash, after installing the others.
     """
     from tqdm import tqdm
 
@@ -137,27 +159,21 @@ def download_splits(folders: Callable[[str], Path], groups: Iterable[str] | None
             raise DataError(f"unknown split group(s) {sorted(unknown)}; known: {sorted(known)}")
     lock_path = folders("splits") / LOCK_NAME
     lock = read_lock(lock_path)
-    result: dict[str, list[str]] = {"installed": [], "skipped": [], "recorded": []}
+    result: dict[str, list[str]] = {"installed": [], "skipped": []}
     refused: list[str] = []
     chosen = [f for f in table if wanted is None or f.group in wanted]
     try:
         for item in tqdm(chosen, desc="split files", disable=not progress):
             dest = folders(item.folder) / item.dest
-            expected = item.sha256 or lock.get(item.name)
-            if dest.is_file() and expected and not force and item.name in lock:
+            expected = item.sha256.lower()
+            if dest.is_file() and not force and lock.get(item.name) == expected:
                 result["skipped"].append(item.name)
                 continue
             data = _fetch(item.url)
             seen = hashlib.sha256(data).hexdigest()
-            if expected is not None and seen != expected.lower():
+            if seen != expected:
                 refused.append(f"{item.name} ({item.url}): SHA-256 {seen} does not match the pinned {expected}")
                 continue
-            if expected is None:
-                if not trust_on_first_use:
-                    refused.append(f"{item.name} ({item.url}): no pinned SHA-256 (saw {seen}); pass "
-                                   "--trust-on-first-use to install it and record that hash")
-                    continue
-                result["recorded"].append(item.name)
             lock[item.name] = seen
             atomic_write_bytes(dest, item.convert(data, item.url) if item.convert else data)
             result["installed"].append(item.name)

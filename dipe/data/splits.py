@@ -31,6 +31,12 @@ SPLIT_FILES: dict[str, dict[str, tuple[str, ...]]] = {
         "val": ("eigen_zhou/val_files.txt",),
         "test": ("eigen/test_files.txt",),
     },
+    # Monodepth2-S's training split on the paper profile (``data.stereo_train_split: eigen_full``)
+    "kitti_eigen_full": {
+        "train": ("eigen_full/train_files.txt",),
+        "val": ("eigen_full/val_files.txt",),
+        "test": ("eigen/test_files.txt",),
+    },
     "kitti_benchmark": {
         "train": ("benchmark/train_files.txt",),
         "val": ("benchmark/val_files.txt",),
@@ -46,7 +52,7 @@ SPLIT_FILES: dict[str, dict[str, tuple[str, ...]]] = {
         "test": ("cityscapes/test_files.txt",),
     },
 }
-SPLIT_FOLDERS = {"kitti_eigen_zhou": "eigen_zhou", "kitti_benchmark": "benchmark",
+SPLIT_FOLDERS = {"kitti_eigen_zhou": "eigen_zhou", "kitti_eigen_full": "eigen_full", "kitti_benchmark": "benchmark",
                  "kitti_odometry": "odom", "cityscapes": "cityscapes"}
 
 CITYSCAPES_SNIPPET = 30  # frames per leftImg8bit_sequence snippet
