@@ -384,3 +384,14 @@ def test_frame_dataset_needs_the_target_first(world):
     source = build_source(make_cfg(world), "val")
     with pytest.raises(ValueError, match="target 0"):
         FrameDataset(source, DatasetOptions(NET_H, NET_W, offsets=(-1, 0)))
+
+
+def test_check_command_reports_every_split_then_fails(world, capsys):
+    from dipe.cli import main
+
+    (world / "splits" / "eigen_zhou" / "val_files.txt").unlink()
+    rc = main(["data", "check", "--profile", "smoke", "--set", f"data.root={world}", "--set",
+               "data.synthetic=false", "--set", "data.image_ext=.png"])
+    captured = capsys.readouterr()
+    assert rc == 2 and "train: 3 samples" in captured.out and "test: 3 samples" in captured.out
+    assert "val: " in captured.err and "val_files.txt" in captured.err
