@@ -255,7 +255,7 @@ def test_depth_supervision_target_lands_where_the_point_projects(world):
     assert gt.shape == (1, KITTI_SIZE[1], KITTI_SIZE[0]) and gt[0, r0, c0].item() == pytest.approx(14.0)
 
 
-def test_benchmark_training_prefers_the_annotated_depth(world):
+def test_benchmark_ground_truth_is_the_annotated_depth_and_a_missing_map_is_an_error(world):
     import cv2
 
     from dipe.data.kitti_depth import read_depth_png
@@ -270,10 +270,16 @@ def test_benchmark_training_prefers_the_annotated_depth(world):
     path.parent.mkdir(parents=True)
     cv2.imwrite(str(path), png)
     assert read_depth_png(path)[20, 30] == pytest.approx(5.5)
-    dataset = build_dataset(make_cfg(world, "method.dataset=kitti_benchmark"), "val", with_depth=True)
-    annotated, projected = dataset[0]["depth_gt"][0], dataset[1]["depth_gt"][0]
+    cfg = make_cfg(world, "method.dataset=kitti_benchmark")
+    # frame 3 has no annotated map: named, not silently replaced by its velodyne scan
+    with pytest.raises(DataError, match=r"val_files.txt:2 .*: no annotated depth map .*image_02/0000000003.png"):
+        build_dataset(cfg, "val", with_depth=True)
+    write_lines(folder / "val_files.txt", [f"{FOLDER} 4 l"])
+    annotated = build_dataset(cfg, "val", with_depth=True)[0]["depth_gt"][0]
     assert annotated[20, 30].item() == pytest.approx(5.5) and np.count_nonzero(annotated.numpy()) == 1
-    assert projected.max().item() == pytest.approx(13.0)  # frame 3's velodyne point
+    # without depth the missing map does not matter
+    write_lines(folder / "val_files.txt", [f"{FOLDER} 4 l", f"{FOLDER} 3 l"])
+    assert len(build_dataset(cfg, "val")) == 2
 
 
 # ------------------------------------------------------------------------------------------

@@ -229,10 +229,9 @@ def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSourc
     root = _require_folder(cfg, DATASET_ROOTS[dataset])
     lines = _split_lines(cfg, dataset, split)
     if dataset in ("kitti_eigen_zhou", "kitti_eigen_full", "kitti_benchmark"):
-        kitti_depth = cfg.data_path("kitti_depth")
+        # the benchmark's ground truth is the annotated depth, the Eigen splits' the velodyne scan
         return KittiRawSource(root, lines, cfg.data.image_ext,
-                              kitti_depth=kitti_depth if kitti_depth.is_dir() else None,
-                              prefer_annotated=dataset == "kitti_benchmark")
+                              annotated_depth=cfg.data_path("kitti_depth") if dataset == "kitti_benchmark" else None)
     if dataset == "kitti_odometry":
         return OdometrySource(root, lines, cfg.data.image_ext)
     return CityscapesSource(root, lines)

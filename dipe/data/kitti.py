@@ -210,21 +210,21 @@ def kitti_velodyne_path(root: Path, folder: str, frame: int) -> Path:
 class KittiRawSource(FrameSource):
     """The samples of a KITTI raw split (eigen_zhou, eigen, benchmark).
 
-    ``kitti_depth``: where the benchmark's annotated depth lives; when given (and
-    ``prefer_annotated``), ``depth`` reads the annotated PNG of a frame that has one and projects
-    the velodyne scan otherwise.
+    ``annotated_depth``: the KITTI depth folder whose annotated maps are the depth ground truth
+    (the benchmark split): ``depth`` reads the frame's annotated PNG, and a frame without one is an
+    error naming the file (never a silent switch to the velodyne scan). None: the Eigen
+    protocol's ground truth, the velodyne scan projected into the image.
     """
 
     dataset = "kitti_raw"
 
     def __init__(self, root: Path, lines: list[SplitLine], image_ext: str = ".jpg",
-                 kitti_depth: Path | None = None, prefer_annotated: bool = False) -> None:
+                 annotated_depth: Path | None = None) -> None:
         self.root = Path(root)
         self._root = str(self.root)
         self.lines = [parse_kitti_line(line) for line in lines]
         self.image_ext = image_ext
-        self.kitti_depth = Path(kitti_depth) if kitti_depth is not None else None
-        self.prefer_annotated = prefer_annotated
+        self.annotated_depth = Path(annotated_depth) if annotated_depth is not None else None
         self._listing = DirectoryListing()
         self._ext: dict[str, str] = {}
 
@@ -252,12 +252,18 @@ class KittiRawSource(FrameSource):
         return self.lines[index].date
 
     def _annotated(self, index: int) -> Path | None:
-        if self.kitti_depth is None or not self.prefer_annotated:
+        if self.annotated_depth is None:
             return None
         from dipe.data.kitti_depth import annotated_depth_path
 
         s = self.lines[index]
-        return annotated_depth_path(self.kitti_depth, s.folder, s.frame, s.cam)
+        path = annotated_depth_path(self.annotated_depth, s.folder, s.frame, s.cam)
+        if path is None:
+            raise self.line(index).error(
+                f"no annotated depth map of this frame under {self.annotated_depth}/data_depth_annotated/"
+                f"{{train,val}}/{s.folder.split('/')[-1]}/proj_depth/groundtruth/image_0{s.cam}/"
+                f"{s.frame:010d}.png (the benchmark's ground truth; the velodyne scan is not a substitute)")
+        return path
 
     def depth_files(self, index: int) -> list[Path]:
         annotated = self._annotated(index)
@@ -272,12 +278,12 @@ class KittiRawSource(FrameSource):
         if annotated is not None:
             from dipe.data.kitti_depth import read_depth_png
 
-            depth = read_depth_png(annotated)
+            source, depth = annotated, read_depth_png(annotated)
         else:
-            depth = depth_from_velodyne(self.root / s.date, kitti_velodyne_path(self.root, s.folder, s.frame),
-                                        cam=s.cam)
+            source = kitti_velodyne_path(self.root, s.folder, s.frame)
+            depth = depth_from_velodyne(self.root / s.date, source, cam=s.cam)
         w, h = self.calibration(index).S_rect[s.cam]
         if depth.shape != (h, w):
-            raise DataError(f"{annotated}: depth map is {depth.shape[1]}x{depth.shape[0]}, the "
+            raise DataError(f"{source}: depth map is {depth.shape[1]}x{depth.shape[0]}, the "
                             f"calibration says {w}x{h} (S_rect_0{s.cam})")
         return depth
