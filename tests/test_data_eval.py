@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dipe.data import DataError, build_dataset, eval_samples, export_eigen_gt, odometry_snippets
-from dipe.data.eval import eigen_gt_path
+from dipe.data.test_samples import eigen_gt_path
 from tests.data_fixtures import (CAM2_X, CAM3_X, DATE, DRIVE, FX, FY, CX, CY, KITTI_SIZE, NET_H, NET_W,
                                  ODOM_SIZE, frame_image, kitti_world, make_cfg, odometry_pose,
                                  write_lines, write_odometry_sequence, write_rgb)

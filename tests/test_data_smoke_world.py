@@ -92,5 +92,5 @@ def test_odometry_snippets(world):
     frames = c.synthetic.odometry.frames_per_sequence
     for sequence in (9, 10):
         snippets = list(odometry_snippets(c, sequence, 5))
-        assert len(snippets) == frames - 4
+        assert len(snippets) == frames - 5  # the authors' range(N - 5)
         np.testing.assert_allclose(snippets[0].poses[:, 3], np.tile([0, 0, 0, 1], (5, 1)))

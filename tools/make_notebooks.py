@@ -45,7 +45,7 @@ def data_prep() -> nbformat.NotebookNode:
                           "Generation is skipped when the folder already holds a complete world "
                           "for the same settings (a manifest records their hash)."),
         new_code_cell('''\
-from dipe.data.checks import check_datasets
+from dipe.data.inventory import check_datasets
 
 if cfg.data.synthetic:
     from dipe.synthetic import generate
@@ -72,7 +72,7 @@ print(gt_path)'''),
                           "(0 background, 1 similar, 2 dissimilar, 3 slow, 4 pedestrian, 5 cyclist)."),
         new_code_cell('''\
 from IPython.display import Image, display
-from dipe.data.checks import eval_contact_sheet
+from dipe.data.inventory import eval_contact_sheet
 sheet = eval_contact_sheet(cfg, RESULTS / "figures" / "data_contact_sheet.png")
 display(Image(filename=str(sheet)))
 if cfg.data.synthetic:  # the world's own truth: dense depth and labels of every pixel
@@ -84,7 +84,7 @@ if cfg.data.synthetic:  # the world's own truth: dense depth and labels of every
                           "labels: 96.29 % background, 3.71 % dynamic)."),
         new_code_cell('''\
 from dipe.io import atomic_write_json
-from dipe.data.checks import motion_pattern_shares
+from dipe.data.inventory import motion_pattern_shares
 shares = motion_pattern_shares(cfg)
 print(json.dumps(shares, indent=1))
 record = {"profile": cfg.profile, "datasets": summary, "eigen_test_motion_patterns": shares}

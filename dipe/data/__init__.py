@@ -8,7 +8,8 @@ formats). Modules, one concern each:
 - ``kitti`` (raw + velodyne ground truth), ``kitti_depth``, ``odometry``, ``cityscapes``: formats;
 - ``splits`` (split lists), ``download`` (the checksummed ``data splits --download``);
 - ``augment``: colour jitter, flip, pyramid; ``source`` + ``datasets``: the torch datasets;
-- ``eval``: ``eval_samples`` / ``odometry_snippets`` / ``export_eigen_gt``; ``cli``.
+- ``test_samples``: the evaluation's test samples, ``eval_samples`` / ``odometry_snippets`` /
+  ``export_eigen_gt``; ``inventory``: what a data folder holds (the data-prep notebook); ``cli``.
 
 Depends on ``dipe.config`` and ``dipe.io`` only.
 """
@@ -16,7 +17,7 @@ Depends on ``dipe.config`` and ``dipe.io`` only.
 from dipe.data.errors import DataError, DatasetNotFoundError
 from dipe.data.images import prepare_image
 from dipe.data.datasets import build_dataset, worker_init_fn, FrameDataset
-from dipe.data.eval import EvalSample, OdometrySnippet, eval_samples, export_eigen_gt, odometry_snippets
+from dipe.data.test_samples import EvalSample, OdometrySnippet, eval_samples, export_eigen_gt, odometry_snippets
 from dipe.data.cityscapes import object_background_masks
 
 __all__ = ["DataError", "DatasetNotFoundError", "prepare_image", "build_dataset", "worker_init_fn",

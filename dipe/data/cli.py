@@ -66,7 +66,7 @@ def _run(args: argparse.Namespace) -> int:
             print(f"{path}: {len(split_lines)} lines")
         return 0
     if args.data_command == "export-gt":
-        from dipe.data.eval import export_eigen_gt
+        from dipe.data.test_samples import export_eigen_gt
 
         print(export_eigen_gt(cfg))
         return 0

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from dipe.data.errors import dataset_missing, split_missing
-from dipe.data.eval import eval_samples
+from dipe.data.test_samples import eval_samples
 from dipe.data.splits import SPLIT_FILES, read_split_file
 
 MOTION_PATTERNS = ("background", "similar", "dissimilar", "slow", "pedestrian", "cyclist")
