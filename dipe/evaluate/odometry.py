@@ -17,7 +17,7 @@ Per snippet of ``L`` (5) consecutive frames:
   into the camera-to-first poses — the authors' ``local_poses_to_odometry`` / ``average_poses``.
 * Snippets: the ones starting at frames ``0 … N−6`` of an N-frame sequence (the authors'
   ``range(N − 5)``; the last possible one is not used).
-* Errors: ``dipe.evaluate.metrics.ate`` of the positions (first-frame alignment and one
+* Errors: ``dipe.metrics.ate`` of the positions (first-frame alignment and one
   least-squares scale per snippet) and ``rotation_error`` of the rotations; mean ± std (population
   std, as the reference code prints it) over the snippets of a sequence.
 """
@@ -31,7 +31,7 @@ from typing import Sequence
 import numpy as np
 
 from dipe.evaluate.bootstrap import bootstrap_intervals
-from dipe.evaluate.metrics import ate, rotation_error
+from dipe.metrics import ate, rotation_error
 
 __all__ = ["TEST_SEQUENCES", "SNIPPET_LENGTH", "Window", "relative_to_first", "pose_windows",
            "average_rotations", "average_poses", "fuse_windows", "snippet_errors",
