@@ -8,6 +8,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+import torch
 
 from dipe.data import DataError, build_dataset, eval_samples, object_background_masks
 from dipe.data.cityscapes import depth_from_disparity, read_camera_json
@@ -40,8 +41,8 @@ def test_crop_drops_the_bottom_quarter_then_resizes(world):
     color = item["color"][0]
     assert color.shape == (3, 3, NET_H, NET_W)
     # the bonnet rows are magenta (255, 0, 255), the kept rows have blue 200: no magenta survives
-    assert np.allclose(color[:, 2].numpy(), 200 / 255, atol=1e-6)
-    frames = [round(float(c[0].mean()) * 255 / 10) for c in color]
+    assert color.dtype == torch.uint8 and (color[:, 2] == 200).all()
+    frames = [round(float(c[0].float().mean()) / 10) for c in color]
     assert frames == [3, 1, 5]  # frames {0, -2, +2} of frame 3
 
 
@@ -162,7 +163,7 @@ def test_missing_neighbour_names_the_line(world):
 def test_the_authors_line_format_is_read_too(world):
     write_lines(world / "splits" / "cityscapes" / "train_files.txt", [f"train/{CITY} 000000000010 l"])
     item = build_dataset(cfg_for(world), "train", augment=False)[0]
-    assert [round(float(c[0].mean()) * 255 / 10) for c in item["color"][0]] == [10, 8, 12]
+    assert [round(float(c[0].float().mean()) / 10) for c in item["color"][0]] == [10, 8, 12]
 
 
 def test_split_lines_from_the_folder_follow_the_paper(world):

@@ -205,9 +205,9 @@ def test_odometry_training_samples(odometry):
         build_dataset(cfg, "train")
     dataset = build_dataset(make_cfg(odometry, variant="odom_dipe_3"), "train", augment=False)
     left, right = dataset[0], dataset[1]
-    ids = [round(float(c[0].mean()) * 255 / 10) for c in left["color"][0]]
+    ids = [round(float(c[0].float().mean()) / 10) for c in left["color"][0]]
     assert ids == [1, 0, 2]
-    ids = [round((float(c[0].mean()) * 255 - 100) / 10) for c in right["color"][0]]
+    ids = [round((float(c[0].float().mean()) - 100) / 10) for c in right["color"][0]]
     assert ids == [5, 4, 6]  # side r reads image_3
     K = left["K"].numpy()
     np.testing.assert_allclose(K[:3, :3], [[70 / ODOM_SIZE[0] * NET_W, 0, 60 / ODOM_SIZE[0] * NET_W],

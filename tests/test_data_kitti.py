@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from dipe.data import DataError, DatasetNotFoundError, build_dataset, prepare_image
+from dipe.data import DataError, DatasetNotFoundError, build_dataset, images_to_float, prepare_image
 from dipe.data.datasets import DatasetOptions, FrameDataset, build_source
 from dipe.data.kitti import depth_from_velodyne, load_kitti_calibration
 from tests.data_fixtures import (CAM2_X, CAM3_X, CX, CY, DATE, DRIVE, FX, FY, KITTI_SIZE, NET_H, NET_W,
@@ -148,8 +148,8 @@ def test_image_whose_size_disagrees_with_its_calibration_names_both(world):
 # Samples: neighbours, stereo, sides
 # ------------------------------------------------------------------------------------------
 def _frame_ids(color: torch.Tensor, right: bool = False) -> list[int]:
-    """Frame number of each (3,h,w) image from its red channel (10 x frame, +100 on the right)."""
-    red = color[:, 0].mean(dim=(1, 2)).numpy() * 255
+    """Frame number of each (3,h,w) uint8 image from its red channel (10 x frame, +100 on the right)."""
+    red = color[:, 0].float().mean(dim=(1, 2)).numpy()
     return [int(round((r - (100 if right else 0)) / 10)) for r in red]
 
 
@@ -219,8 +219,8 @@ def test_missing_stereo_partner_is_named(world):
 def test_item_layout(world):
     item = build_dataset(make_cfg(world), "train")[0]
     assert [c.shape for c in item["color"]] == [(3, 3, NET_H >> r, NET_W >> r) for r in range(4)]
-    assert item["color_aug"].shape == (3, 3, NET_H, NET_W) and item["color_aug"].dtype == torch.float32
-    assert 0.0 <= item["color"][0].min() and item["color"][0].max() <= 1.0
+    assert item["color_aug"].shape == (3, 3, NET_H, NET_W)
+    assert all(c.dtype == torch.uint8 for c in (*item["color"], item["color_aug"]))  # crosses workers as uint8
     assert item["index"] == 0
     test = build_dataset(make_cfg(world), "test")
     assert len(test) == 3 and test[0]["color"][0].shape[0] == 1  # targets only
@@ -301,7 +301,7 @@ def test_flip_mirrors_every_frame_and_moves_the_principal_point(world):
     for a, b in zip(plain["color"], flipped["color"]):
         torch.testing.assert_close(b, torch.flip(a, dims=[3]))
     torch.testing.assert_close(flipped["color_aug"], torch.flip(plain["color_aug"], dims=[3]))
-    green = flipped["color"][0][0, 1].mean(0)  # the ramp now falls from left to right
+    green = flipped["color"][0][0, 1].float().mean(0)  # the ramp now falls from left to right
     assert green[0] > green[-1]
     cx = CX / KITTI_SIZE[0]
     assert plain["K"][0, 2].item() == pytest.approx(cx * NET_W)
@@ -331,7 +331,7 @@ def test_prepare_image_is_the_training_resize(world):
     image = frame_image(*KITTI_SIZE, 4)
     tensor = prepare_image(image, NET_H, NET_W)
     assert tensor.shape == (1, 3, NET_H, NET_W) and tensor.dtype == torch.float32
-    item = build_dataset(make_cfg(world), "val")[0]
+    item = images_to_float(build_dataset(make_cfg(world), "val")[0])
     torch.testing.assert_close(tensor[0], item["color"][0][0])
 
 

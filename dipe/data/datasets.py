@@ -1,13 +1,17 @@
 """The torch datasets: one ``FrameDataset`` over any ``FrameSource``, and ``build_dataset(cfg, ...)``.
 
-An item (see docs/contracts.md, "Data"):
+An item (see docs/contracts.md, "Data"); its images are uint8 (0..255) and become float32 in
+[0,1] on the device (``dipe.data.batch_to_device``):
 
-- ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) float32 in [0,1], frames in
-  ``cfg.method.frames`` order, flipped with the sample, not jittered;
-- ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame
+- ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) uint8, frames in ``cfg.method.frames``
+  order, flipped with the sample, not jittered; level 0 resized from the image on disk and every
+  level from the one above (``data.resize``: Pillow's Lanczos or area);
+- ``"color_aug"``: (F,3,H,W) uint8, the network input, colour-jittered identically for every frame
   (the very tensor ``color[0]`` when the sample is not jittered: do not modify it in place);
-- ``"K"``: (4,4) float32 pixel intrinsics at network resolution;
-- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4), the
+- ``"K"``: (4,4) float32 pixel intrinsics at network resolution: the normalised K (the sample's
+  calibration, or one fixed K per ``method.intrinsics``) times W and H, ``c_x -> 1 - c_x``
+  (normalised) when flipped;
+- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w) uint8, ``"stereo_T"`` (4,4), the
   target -> partner transform: x translation ``-sign(baseline) * b`` (``-`` for the left camera,
   sign flipped with the sample) with ``b = 0.1`` (``MONODEPTH2_STEREO_BASELINE``, Monodepth2's
   convention, ``method.stereo_baseline: monodepth2``) or the calibrated baseline (``metric``);
@@ -39,7 +43,6 @@ from dipe.data.kitti import KittiRawSource
 from dipe.data.odometry import OdometrySource
 from dipe.data.source import FrameSource
 from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
-from dipe.data.transfer import images_to_float
 
 cv2.setNumThreads(0)
 
@@ -185,7 +188,7 @@ class FrameDataset(Dataset):
                 item["depth_target"] = torch.from_numpy(target[None])
             if opts.with_depth:
                 item["depth_gt"] = torch.from_numpy(np.ascontiguousarray(depth, np.float32)[None])
-        return images_to_float(item)
+        return item
 
 
 # ----------------------------------------------------------------------------------------------

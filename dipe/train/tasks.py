@@ -137,11 +137,7 @@ def build_training_module(method: MethodConfig, weights: str = "scratch") -> Tra
 
 
 def to_device(obj: Any, device: torch.device) -> Any:
-    """Move every tensor in a nested dict/list/tuple to ``device``."""
-    if isinstance(obj, torch.Tensor):
-        return obj.to(device, non_blocking=True)
-    if isinstance(obj, Mapping):
-        return {k: to_device(v, device) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return type(obj)(to_device(v, device) for v in obj)
-    return obj
+    """Move a batch to ``device``, its uint8 images becoming float32 in [0,1] there."""
+    from dipe.data import batch_to_device
+
+    return batch_to_device(obj, device)
