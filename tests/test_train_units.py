@@ -213,6 +213,7 @@ class _StandInData(torch.utils.data.Dataset):
         image = torch.rand(1, 3, 8, 8, generator=g)
         if self.augment:  # jitter from the global RNG, restored on resume
             image = (image * (0.8 + 0.4 * torch.rand(()))).clamp(0, 1)
+        image = (image * 255).round().to(torch.uint8)  # images cross the worker boundary as uint8
         return {"color": [image], "color_aug": image, "K": torch.eye(4),
                 "depth_gt": torch.rand(1, 8 + i % 2, 8, generator=g) * 50 + 1, "index": i}
 
