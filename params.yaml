@@ -72,6 +72,7 @@ profiles:
       synthetic: false
       image_ext: .jpg
       num_workers: 8
+      stereo_train_split: eigen_full  # Monodepth2-S trains on Eigen-full, as Monodepth2 did
     train:
       height: 192
       width: 640
@@ -104,7 +105,7 @@ method:
   pose_input: pairs         # pairs | all
   supervision: mono         # mono | stereo | depth
   dataset: kitti_eigen_zhou # kitti_eigen_zhou | kitti_benchmark | kitti_odometry | cityscapes
-  intrinsics: calibrated    # calibrated | averaged
+  intrinsics: calibrated    # calibrated | averaged | nominal (Cityscapes: the fixed nominal K, every cs_* variant)
   encoder_layers: 18
   alpha: 0.85
   photometric_weight: 1.0   # eta
@@ -157,15 +158,15 @@ variants:
                          masks: [principled, auto, outlier], label: "DiPE (5 frames)"}
   # Table VI: Cityscapes, frames {0, -2, +2}
   cs_monodepth2:        {dataset: cityscapes, frames: [0, -2, 2], multiscale: full_resolution,
-                         masks: [identity_automask, min_reprojection], intrinsics: averaged,
+                         masks: [identity_automask, min_reprojection], intrinsics: nominal,
                          label: "Monodepth2 (our re-implementation)", train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
-  cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+  cs_baseline2:         {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, multiscale: standard,
                          masks: [principled, auto, min_reprojection], label: Baseline II}
-  cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], multiscale: standard,
+  cs_dipe_no_weighted:  {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, multiscale: standard,
                          label: "DiPE w/o weighted multi-scale"}
-  cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2],
+  cs_dipe_no_outlier:   {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal,
                          masks: [principled, auto, min_reprojection], label: "DiPE w/o outlier masking"}
-  cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], label: DiPE}
+  cs_dipe:              {dataset: cityscapes, frames: [0, -2, 2], intrinsics: nominal, label: DiPE}
   # Your own camera: a folder of frames or a video (profiles.<p>.data.folder; README, "Your own data")
   own_folder:           {dataset: folder, label: "DiPE on your own frames"}
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dipe.data import DataError, build_dataset, eval_samples, export_eigen_gt, odometry_snippets
-from dipe.data.eval import eigen_gt_path
+from dipe.data.test_samples import eigen_gt_path
 from tests.data_fixtures import (CAM2_X, CAM3_X, DATE, DRIVE, FX, FY, CX, CY, KITTI_SIZE, NET_H, NET_W,
                                  ODOM_SIZE, frame_image, kitti_world, make_cfg, odometry_pose,
                                  write_lines, write_odometry_sequence, write_rgb)
@@ -177,9 +177,9 @@ def odometry(tmp_path):
     return tmp_path
 
 
-def test_odometry_snippets_are_every_run_of_five_frames_with_their_poses(odometry):
+def test_odometry_snippets_are_the_authors_range_n_minus_5_with_their_poses(odometry):
     snippets = list(odometry_snippets(make_cfg(odometry), 9, length=5))
-    assert len(snippets) == 8 - 5 + 1
+    assert len(snippets) == 8 - 5  # starts range(N - 5): the run ending on the last frame is left out
     for start, snippet in enumerate(snippets):
         assert snippet.start == start
         assert snippet.images.shape == (5, ODOM_SIZE[1], ODOM_SIZE[0], 3)
@@ -205,9 +205,9 @@ def test_odometry_training_samples(odometry):
         build_dataset(cfg, "train")
     dataset = build_dataset(make_cfg(odometry, variant="odom_dipe_3"), "train", augment=False)
     left, right = dataset[0], dataset[1]
-    ids = [round(float(c[0].mean()) * 255 / 10) for c in left["color"][0]]
+    ids = [round(float(c[0].float().mean()) / 10) for c in left["color"][0]]
     assert ids == [1, 0, 2]
-    ids = [round((float(c[0].mean()) * 255 - 100) / 10) for c in right["color"][0]]
+    ids = [round((float(c[0].float().mean()) - 100) / 10) for c in right["color"][0]]
     assert ids == [5, 4, 6]  # side r reads image_3
     K = left["K"].numpy()
     np.testing.assert_allclose(K[:3, :3], [[70 / ODOM_SIZE[0] * NET_W, 0, 60 / ODOM_SIZE[0] * NET_W],

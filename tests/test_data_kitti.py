@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from dipe.data import DataError, DatasetNotFoundError, build_dataset, prepare_image
+from dipe.data import DataError, DatasetNotFoundError, build_dataset, images_to_float, prepare_image
 from dipe.data.datasets import DatasetOptions, FrameDataset, build_source
 from dipe.data.kitti import depth_from_velodyne, load_kitti_calibration
 from tests.data_fixtures import (CAM2_X, CAM3_X, CX, CY, DATE, DRIVE, FX, FY, KITTI_SIZE, NET_H, NET_W,
@@ -148,8 +148,8 @@ def test_image_whose_size_disagrees_with_its_calibration_names_both(world):
 # Samples: neighbours, stereo, sides
 # ------------------------------------------------------------------------------------------
 def _frame_ids(color: torch.Tensor, right: bool = False) -> list[int]:
-    """Frame number of each (3,h,w) image from its red channel (10 x frame, +100 on the right)."""
-    red = color[:, 0].mean(dim=(1, 2)).numpy() * 255
+    """Frame number of each (3,h,w) uint8 image from its red channel (10 x frame, +100 on the right)."""
+    red = color[:, 0].float().mean(dim=(1, 2)).numpy()
     return [int(round((r - (100 if right else 0)) / 10)) for r in red]
 
 
@@ -183,11 +183,31 @@ def test_stereo_partner_and_transform(world):
     assert _frame_ids(left["color"][0]) == [1]
     assert _frame_ids(left["stereo_color"][0][None], right=True) == [1]
     assert _frame_ids(right["stereo_color"][0][None]) == [2]  # side r: the partner is image_02
-    baseline = CAM3_X - CAM2_X
-    assert left["stereo_T"][0, 3].item() == pytest.approx(-baseline)
-    assert right["stereo_T"][0, 3].item() == pytest.approx(baseline)
+    # Monodepth2's convention (its mono_dataset.py): side l -> -0.1, side r -> +0.1, whatever the rig
+    assert left["stereo_T"][0, 3].item() == pytest.approx(-0.1)
+    assert right["stereo_T"][0, 3].item() == pytest.approx(0.1)
     np.testing.assert_array_equal(left["stereo_T"].numpy()[:3, :3], np.eye(3))
+    metric = build_dataset(make_cfg(world, "method.stereo_baseline=metric", variant="monodepth2_s"),
+                           "train", augment=False)
+    baseline = CAM3_X - CAM2_X
+    assert metric[0]["stereo_T"][0, 3].item() == pytest.approx(-baseline)
+    assert metric[1]["stereo_T"][0, 3].item() == pytest.approx(baseline)
     assert [s.shape for s in left["stereo_color"]] == [(3, NET_H >> r, NET_W >> r) for r in range(4)]
+
+
+def test_stereo_variants_train_on_eigen_full_when_the_profile_says_so(world):
+    cfg = make_cfg(world, "data.stereo_train_split=eigen_full", variant="monodepth2_s")
+    with pytest.raises(DatasetNotFoundError, match=r"eigen_full/train_files.txt"):
+        build_dataset(cfg, "train")
+    write_lines(world / "splits" / "eigen_full" / "train_files.txt", [f"{FOLDER} 4 l", f"{FOLDER} 2 r"])
+    dataset = build_dataset(cfg, "train", augment=False)
+    assert len(dataset) == 2 and _frame_ids(dataset[0]["color"][0]) == [4]
+    # a monocular variant under the same setting keeps Eigen-Zhou (3 lines)
+    assert len(build_dataset(make_cfg(world, "data.stereo_train_split=eigen_full"), "train")) == 3
+    from dipe.config import load_config
+    from tests.data_fixtures import REPO
+    assert load_config("monodepth2_s", "paper", params_path=REPO / "params.yaml").data.stereo_train_split == "eigen_full"
+    assert load_config("monodepth2_s", "mini", params_path=REPO / "params.yaml").data.stereo_train_split == "eigen_zhou"
 
 
 def test_missing_stereo_partner_is_named(world):
@@ -199,8 +219,8 @@ def test_missing_stereo_partner_is_named(world):
 def test_item_layout(world):
     item = build_dataset(make_cfg(world), "train")[0]
     assert [c.shape for c in item["color"]] == [(3, 3, NET_H >> r, NET_W >> r) for r in range(4)]
-    assert item["color_aug"].shape == (3, 3, NET_H, NET_W) and item["color_aug"].dtype == torch.float32
-    assert 0.0 <= item["color"][0].min() and item["color"][0].max() <= 1.0
+    assert item["color_aug"].shape == (3, 3, NET_H, NET_W)
+    assert all(c.dtype == torch.uint8 for c in (*item["color"], item["color_aug"]))  # crosses workers as uint8
     assert item["index"] == 0
     test = build_dataset(make_cfg(world), "test")
     assert len(test) == 3 and test[0]["color"][0].shape[0] == 1  # targets only
@@ -235,7 +255,7 @@ def test_depth_supervision_target_lands_where_the_point_projects(world):
     assert gt.shape == (1, KITTI_SIZE[1], KITTI_SIZE[0]) and gt[0, r0, c0].item() == pytest.approx(14.0)
 
 
-def test_benchmark_training_prefers_the_annotated_depth(world):
+def test_benchmark_ground_truth_is_the_annotated_depth_and_a_missing_map_is_an_error(world):
     import cv2
 
     from dipe.data.kitti_depth import read_depth_png
@@ -250,10 +270,16 @@ def test_benchmark_training_prefers_the_annotated_depth(world):
     path.parent.mkdir(parents=True)
     cv2.imwrite(str(path), png)
     assert read_depth_png(path)[20, 30] == pytest.approx(5.5)
-    dataset = build_dataset(make_cfg(world, "method.dataset=kitti_benchmark"), "val", with_depth=True)
-    annotated, projected = dataset[0]["depth_gt"][0], dataset[1]["depth_gt"][0]
+    cfg = make_cfg(world, "method.dataset=kitti_benchmark")
+    # frame 3 has no annotated map: named, not silently replaced by its velodyne scan
+    with pytest.raises(DataError, match=r"val_files.txt:2 .*: no annotated depth map .*image_02/0000000003.png"):
+        build_dataset(cfg, "val", with_depth=True)
+    write_lines(folder / "val_files.txt", [f"{FOLDER} 4 l"])
+    annotated = build_dataset(cfg, "val", with_depth=True)[0]["depth_gt"][0]
     assert annotated[20, 30].item() == pytest.approx(5.5) and np.count_nonzero(annotated.numpy()) == 1
-    assert projected.max().item() == pytest.approx(13.0)  # frame 3's velodyne point
+    # without depth the missing map does not matter
+    write_lines(folder / "val_files.txt", [f"{FOLDER} 4 l", f"{FOLDER} 3 l"])
+    assert len(build_dataset(cfg, "val")) == 2
 
 
 # ------------------------------------------------------------------------------------------
@@ -275,7 +301,7 @@ def test_flip_mirrors_every_frame_and_moves_the_principal_point(world):
     for a, b in zip(plain["color"], flipped["color"]):
         torch.testing.assert_close(b, torch.flip(a, dims=[3]))
     torch.testing.assert_close(flipped["color_aug"], torch.flip(plain["color_aug"], dims=[3]))
-    green = flipped["color"][0][0, 1].mean(0)  # the ramp now falls from left to right
+    green = flipped["color"][0][0, 1].float().mean(0)  # the ramp now falls from left to right
     assert green[0] > green[-1]
     cx = CX / KITTI_SIZE[0]
     assert plain["K"][0, 2].item() == pytest.approx(cx * NET_W)
@@ -305,7 +331,7 @@ def test_prepare_image_is_the_training_resize(world):
     image = frame_image(*KITTI_SIZE, 4)
     tensor = prepare_image(image, NET_H, NET_W)
     assert tensor.shape == (1, 3, NET_H, NET_W) and tensor.dtype == torch.float32
-    item = build_dataset(make_cfg(world), "val")[0]
+    item = images_to_float(build_dataset(make_cfg(world), "val")[0])
     torch.testing.assert_close(tensor[0], item["color"][0][0])
 
 
@@ -364,3 +390,14 @@ def test_frame_dataset_needs_the_target_first(world):
     source = build_source(make_cfg(world), "val")
     with pytest.raises(ValueError, match="target 0"):
         FrameDataset(source, DatasetOptions(NET_H, NET_W, offsets=(-1, 0)))
+
+
+def test_check_command_reports_every_split_then_fails(world, capsys):
+    from dipe.cli import main
+
+    (world / "splits" / "eigen_zhou" / "val_files.txt").unlink()
+    rc = main(["data", "check", "--profile", "smoke", "--set", f"data.root={world}", "--set",
+               "data.synthetic=false", "--set", "data.image_ext=.png"])
+    captured = capsys.readouterr()
+    assert rc == 2 and "train: 3 samples" in captured.out and "test: 3 samples" in captured.out
+    assert "val: " in captured.err and "val_files.txt" in captured.err

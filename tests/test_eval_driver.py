@@ -18,6 +18,7 @@ import pytest
 import torch
 
 from dipe.config import load_config
+from dipe.data import eval_samples
 from dipe.evaluate import evaluate
 from dipe.evaluate.eigen import EigenProtocol
 from dipe.evaluate.predict import checkpoint_path, load_variant, predict_depths
@@ -121,6 +122,28 @@ def test_stereo_and_depth_models_are_not_scaled(world, out):
         assert result["ratios"] is None and result["scaling"].startswith("none")
         assert "intervals" not in result
         assert np.isfinite(list(result["metrics"].values())).all()
+        assert result["depth_scale_factor"] == (5.4 if variant == "monodepth2_s" else 1.0)
+
+
+def test_stereo_depth_is_multiplied_by_5_4_before_the_clamp(world, out):
+    """Monodepth2's evaluate_depth.py: stereo predictions x STEREO_SCALE_FACTOR = 5.4, no median
+    scaling; recomputed here from the same predictions times 5.4 through the bare protocol, and
+    the metric-baseline option leaves them unscaled."""
+    from dipe.evaluate.predict import load_variant, predict_depths
+    cfg = _cfg("monodepth2_s", world, out, "evaluate.bootstrap_samples=0")
+    _checkpoint(cfg)
+    result = evaluate(cfg, "eigen", progress=False, write=False)
+    loaded = load_variant(cfg)
+    manual, unscaled = EigenProtocol(scaling="none"), EigenProtocol(scaling="none")
+    for sample in eval_samples(cfg, "eigen"):
+        pred = predict_depths(loaded.depth, [sample.image], loaded.height, loaded.width)[0]
+        manual.add(sample.depth_gt, pred * 5.4, sample.name)
+        unscaled.add(sample.depth_gt, pred, sample.name)
+    assert manual.summary()["metrics"] == pytest.approx(result["metrics"], rel=1e-5)
+    metric = evaluate(_cfg("monodepth2_s", world, out, "evaluate.bootstrap_samples=0",
+                           "method.stereo_baseline=metric"), "eigen", progress=False, write=False)
+    assert metric["depth_scale_factor"] == 1.0
+    assert unscaled.summary()["metrics"] == pytest.approx(metric["metrics"], rel=1e-5)
 
 
 def test_benchmark_cityscapes_and_odometry(world, out):
@@ -137,6 +160,7 @@ def test_benchmark_cityscapes_and_odometry(world, out):
     assert set(cs["regions"]) == {"background", "objects"}
     assert cs["regions"]["background"]["amount"] + cs["regions"]["objects"]["amount"] \
         == cs["total_pixels"]
+    assert cs["object_label_ids"] == list(range(24, 33)) and "code" in cs["object_label_ids_from"]
 
     cfg = _cfg("odom_dipe_3", world, out)
     _checkpoint(cfg)
@@ -144,7 +168,7 @@ def test_benchmark_cityscapes_and_odometry(world, out):
     frames = cfg.synthetic.odometry.frames_per_sequence
     for seq in ("09", "10"):
         s = odom["sequences"][seq]
-        assert s["num_snippets"] == frames - 5 + 1
+        assert s["num_snippets"] == frames - 5  # the authors' range(N - 5)
         assert s["ate_mean"] >= 0 and s["ate_std"] >= 0 and 0 <= s["re_mean"] <= np.pi
     assert _read(cfg, "odometry")["sequences"]["09"]["ate_mean"] == pytest.approx(
         odom["sequences"]["09"]["ate_mean"])

@@ -130,6 +130,12 @@ class DataConfig:
     image_ext: Literal[".png", ".jpg"] = ".png"
     num_workers: int = setting(0, **bounds(0))
     folder: FolderDataConfig = field(default_factory=FolderDataConfig)
+    # how images are resized to the network and down the pyramid: lanczos = Pillow's Lanczos,
+    # each level from the one above (the authors'); area = OpenCV area averaging, 2x2 box pyramid
+    resize: Literal["lanczos", "area"] = "lanczos"
+    # the KITTI split stereo-supervised variants (Monodepth2-S) train and validate on: eigen_zhou,
+    # or eigen_full as Monodepth2 did (the paper profile; the synthetic worlds have no eigen_full)
+    stereo_train_split: Literal["eigen_zhou", "eigen_full"] = "eigen_zhou"
 
     def path(self, name: str, base: str | Path | None = None) -> Path:
         """Absolute-or-repo-relative path of dataset ``name`` (e.g. ``"kitti_raw"``)."""
@@ -287,6 +293,8 @@ class EvaluateConfig:
     flip_post_process: bool = False
     benchmark_scale_images: int = setting(1000, **bounds(1))  # per-image ratios whose median is the scale
     checkpoint: Literal["best", "last"] = "last"  # last: the authors' and Monodepth2's choice
+    # Table VI's objects: "code" = labelIds 24-32 (the authors' evaluation), "text" = 24-33 (the paper)
+    cityscapes_objects: Literal["code", "text"] = "code"
 
 
 # --------------------------------------------------------------------------------------------
@@ -304,10 +312,15 @@ class MethodConfig:
     frames: list[int] = setting([0, -1, 1])
     pose_input: Literal["pairs", "all"] = "pairs"
     supervision: Literal["mono", "stereo", "depth"] = "mono"
+    # stereo training's baseline: monodepth2 = 0.1 (Monodepth2's convention; the evaluation
+    # multiplies depth by STEREO_SCALE_FACTOR = 5.4), metric = the calibrated baseline (no factor)
+    stereo_baseline: Literal["monodepth2", "metric"] = "monodepth2"
     dataset: Literal["kitti_eigen_zhou", "kitti_benchmark", "kitti_odometry", "cityscapes", "folder"] = (
         "kitti_eigen_zhou"
     )
-    intrinsics: Literal["calibrated", "averaged"] = "calibrated"
+    # calibrated: each sample's calibration; averaged: one K, focal lengths averaged, principal
+    # point centred (Monodepth2 on KITTI); nominal: Cityscapes' fixed nominal K (the authors')
+    intrinsics: Literal["calibrated", "averaged", "nominal"] = "calibrated"
     encoder_layers: Literal[18, 50] = 18
     alpha: float = setting(0.85, **bounds(0, 1))  # SSIM weight in PE
     photometric_weight: float = setting(1.0, **bounds(0))  # eta
@@ -348,6 +361,11 @@ class MethodConfig:
         if self.min_depth >= self.max_depth:
             raise ConfigError(
                 f"{where}.min_depth = {self.min_depth} must be below max_depth = {self.max_depth}"
+            )
+        if self.intrinsics == "nominal" and self.dataset != "cityscapes":
+            raise ConfigError(
+                f"{where}.intrinsics = 'nominal': the nominal camera is Cityscapes'; dataset "
+                f"{self.dataset!r} takes calibrated or averaged"
             )
 
 

@@ -1,13 +1,20 @@
 """The torch datasets: one ``FrameDataset`` over any ``FrameSource``, and ``build_dataset(cfg, ...)``.
 
-An item (see docs/contracts.md, "Data"):
+An item (see docs/contracts.md, "Data"); its images are uint8 (0..255) and become float32 in
+[0,1] on the device (``dipe.data.batch_to_device``):
 
-- ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) float32 in [0,1], frames in
-  ``cfg.method.frames`` order, flipped with the sample, not jittered;
-- ``"color_aug"``: (F,3,H,W), the network input, colour-jittered identically for every frame
+- ``"color"``: list over scales r of (F,3,H/2^r,W/2^r) uint8, frames in ``cfg.method.frames``
+  order, flipped with the sample, not jittered; level 0 resized from the image on disk and every
+  level from the one above (``data.resize``: Pillow's Lanczos or area);
+- ``"color_aug"``: (F,3,H,W) uint8, the network input, colour-jittered identically for every frame
   (the very tensor ``color[0]`` when the sample is not jittered: do not modify it in place);
-- ``"K"``: (4,4) float32 pixel intrinsics at network resolution;
-- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w), ``"stereo_T"`` (4,4);
+- ``"K"``: (4,4) float32 pixel intrinsics at network resolution: the normalised K (the sample's
+  calibration, or one fixed K per ``method.intrinsics``) times W and H, ``c_x -> 1 - c_x``
+  (normalised) when flipped;
+- stereo supervision: ``"stereo_color"`` list over scales of (3,h,w) uint8, ``"stereo_T"`` (4,4), the
+  target -> partner transform: x translation ``-sign(baseline) * b`` (``-`` for the left camera,
+  sign flipped with the sample) with ``b = 0.1`` (``MONODEPTH2_STEREO_BASELINE``, Monodepth2's
+  convention, ``method.stereo_baseline: monodepth2``) or the calibrated baseline (``metric``);
 - depth supervision: ``"depth_target"`` (1,H,W) sparse metric depth, 0 = none;
 - ``with_depth``: ``"depth_gt"`` (1,H0,W0) metres, 0 = none;
 - ``"index"``: int; ``"flipped"``: bool.
@@ -27,9 +34,9 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from dipe.data.augment import apply_jitter, build_pyramid, flip_intrinsics, resize_sparse_depth, sample_jitter
+from dipe.data.augment import build_pyramid, jitter_uint8, flip_intrinsics, resize_sparse_depth, sample_jitter
 from dipe.data.calib import Camera, normalised_intrinsics
-from dipe.data.cityscapes import CityscapesSource, crop_bottom
+from dipe.data.cityscapes import NOMINAL_K_NORMALISED, CityscapesSource, crop_bottom
 from dipe.data.errors import DataError, dataset_missing, split_missing
 from dipe.data.images import read_bgr, resize_image
 from dipe.data.kitti import KittiRawSource
@@ -39,11 +46,14 @@ from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
 
 cv2.setNumThreads(0)
 
-__all__ = ["FrameDataset", "DatasetOptions", "build_dataset", "build_source", "worker_init_fn",
-           "averaged_intrinsics", "DATASET_ROOTS"]
+__all__ = ["FrameDataset", "DatasetOptions", "MONODEPTH2_STEREO_BASELINE", "build_dataset", "build_source", "worker_init_fn",
+           "averaged_intrinsics", "fixed_intrinsics", "DATASET_ROOTS"]
+
+MONODEPTH2_STEREO_BASELINE = 0.1
+"""Monodepth2 trains stereo with this nominal baseline (its evaluation multiplies depth by 5.4)."""
 
 # cfg.method.dataset -> the data folder (cfg.data_path name) it reads
-DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
+DATASET_ROOTS = {"kitti_eigen_zhou": "kitti_raw", "kitti_eigen_full": "kitti_raw", "kitti_benchmark": "kitti_raw",
                  "kitti_odometry": "kitti_odometry", "cityscapes": "cityscapes"}
 
 
@@ -70,12 +80,14 @@ class DatasetOptions:
     stereo: bool = False
     depth_target: bool = False
     with_depth: bool = False
+    stereo_baseline: float | None = MONODEPTH2_STEREO_BASELINE  # None: the calibrated baseline
+    resize: str = "lanczos"  # data.resize: lanczos | area
     K_normalised: tuple[tuple[float, ...], ...] | None = None
 
 
-def _to_tensor(images: np.ndarray) -> torch.Tensor:
-    """(F,3,H,W) float32 array (any strides) -> contiguous tensor."""
-    return torch.from_numpy(np.ascontiguousarray(images))
+def _channels_first(images: np.ndarray) -> torch.Tensor:
+    """(F,H,W,3) uint8 -> contiguous (F,3,H,W) uint8 tensor."""
+    return torch.from_numpy(np.ascontiguousarray(images.transpose(0, 3, 1, 2)))
 
 
 class FrameDataset(Dataset):
@@ -105,7 +117,7 @@ class FrameDataset(Dataset):
 
     def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
                 ) -> tuple[np.ndarray, tuple[int, int]]:
-        """(F,3,H,W) float32 in [0,1] at network size, and the on-disk size (W0,H0)."""
+        """(F,H,W,3) uint8 RGB at network size (flipped if ``flip``), and the on-disk size (W0,H0)."""
         opts = self.options
         stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
         size = None
@@ -116,13 +128,12 @@ class FrameDataset(Dataset):
             elif (image.shape[1], image.shape[0]) != size:
                 raise DataError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the target "
                                 f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
-            stack[i] = resize_image(image, opts.height, opts.width)
+            stack[i] = resize_image(image, opts.height, opts.width, opts.resize)
         flat = stack.reshape(-1, opts.width, 3)
         cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
         if flip:
-            stack = stack[:, :, ::-1]
-        chw = np.ascontiguousarray(stack.transpose(0, 3, 1, 2))  # uint8: the cheap transpose
-        return np.multiply(chw, np.float32(1.0 / 255.0), dtype=np.float32), size
+            stack = np.ascontiguousarray(stack[:, :, ::-1])
+        return stack, size
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         opts, source = self.options, self.source
@@ -132,10 +143,7 @@ class FrameDataset(Dataset):
         camera = source.camera(index)
         paths = [source.frame_path(index, offset) for offset in opts.offsets]
         images, size = self._frames(paths, camera, index, flip)
-        pyramid = build_pyramid(images, opts.num_scales)
-        color_aug = None
-        if jitter is not None:  # OpenCV's colour ops want channels last
-            color_aug = apply_jitter(images.transpose(0, 2, 3, 1), jitter).transpose(0, 3, 1, 2)
+        pyramid = build_pyramid(images, opts.num_scales, opts.resize)
 
         if opts.K_normalised is not None:
             K_norm = np.array(opts.K_normalised, np.float64)
@@ -147,22 +155,25 @@ class FrameDataset(Dataset):
         K[0, :3] = K_norm[0] * opts.width
         K[1, :3] = K_norm[1] * opts.height
 
+        color = [_channels_first(level) for level in pyramid]
         item: dict[str, Any] = {
-            "color": [torch.from_numpy(level) for level in pyramid],
-            "color_aug": _to_tensor(color_aug) if color_aug is not None else None,
+            "color": color,
+            # not jittered: the very tensor color[0] (batching copies it anyway)
+            "color_aug": _channels_first(jitter_uint8(images, jitter)) if jitter is not None else color[0],
             "K": torch.from_numpy(K),
             "index": index,
             "flipped": flip,
         }
-        if item["color_aug"] is None:  # not jittered: the same tensor (batching copies it anyway)
-            item["color_aug"] = item["color"][0]
 
         if opts.stereo:
             partner_camera = source.camera(index, partner=True)
             partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
-            item["stereo_color"] = [torch.from_numpy(level[0]) for level in build_pyramid(partner, opts.num_scales)]
+            item["stereo_color"] = [_channels_first(level)[0]
+                                    for level in build_pyramid(partner, opts.num_scales, opts.resize)]
             T = np.eye(4, dtype=np.float32)
-            T[0, 3] = -camera.baseline * (-1.0 if flip else 1.0)
+            baseline = camera.baseline if opts.stereo_baseline is None else \
+                float(np.copysign(opts.stereo_baseline, camera.baseline))
+            T[0, 3] = -baseline * (-1.0 if flip else 1.0)
             item["stereo_T"] = torch.from_numpy(T)
 
         if opts.depth_target or opts.with_depth:
@@ -202,9 +213,20 @@ def _split_lines(cfg: Any, dataset: str, split: str) -> list:
     return lines
 
 
+def split_dataset(cfg: Any) -> str:
+    """Whose split lists ``cfg`` trains and validates on: ``cfg.method.dataset``, except that
+    stereo-supervised KITTI variants read ``kitti_eigen_full`` when ``data.stereo_train_split``
+    says ``eigen_full`` (Monodepth2-S on the paper profile, as Monodepth2 trained it)."""
+    dataset = cfg.method.dataset
+    if (dataset == "kitti_eigen_zhou" and cfg.method.supervision == "stereo"
+            and cfg.data.stereo_train_split == "eigen_full"):
+        return "kitti_eigen_full"
+    return dataset
+
+
 def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSource:
-    """The FrameSource of ``split`` of ``cfg.method.dataset`` (or ``dataset``)."""
-    dataset = dataset or cfg.method.dataset
+    """The FrameSource of ``split`` of ``split_dataset(cfg)`` (or ``dataset``)."""
+    dataset = dataset or split_dataset(cfg)
     if dataset == "folder":  # your own frames: dipe.data.folder generates its split lists
         from dipe.data.folder import build_folder_source
 
@@ -213,11 +235,10 @@ def build_source(cfg: Any, split: str, dataset: str | None = None) -> FrameSourc
         raise DataError(f"unknown dataset {dataset!r}; known: {', '.join(DATASET_ROOTS)}")
     root = _require_folder(cfg, DATASET_ROOTS[dataset])
     lines = _split_lines(cfg, dataset, split)
-    if dataset in ("kitti_eigen_zhou", "kitti_benchmark"):
-        kitti_depth = cfg.data_path("kitti_depth")
+    if dataset in ("kitti_eigen_zhou", "kitti_eigen_full", "kitti_benchmark"):
+        # the benchmark's ground truth is the annotated depth, the Eigen splits' the velodyne scan
         return KittiRawSource(root, lines, cfg.data.image_ext,
-                              kitti_depth=kitti_depth if kitti_depth.is_dir() else None,
-                              prefer_annotated=dataset == "kitti_benchmark")
+                              annotated_depth=cfg.data_path("kitti_depth") if dataset == "kitti_benchmark" else None)
     if dataset == "kitti_odometry":
         return OdometrySource(root, lines, cfg.data.image_ext)
     return CityscapesSource(root, lines)
@@ -230,7 +251,7 @@ def averaged_intrinsics(cfg: Any, dataset: str | None = None) -> tuple[tuple[flo
     """One normalised (3,3) K for the whole dataset (``intrinsics: averaged``, as Monodepth2):
     focal lengths averaged over the training samples' calibrations, principal point at the
     centre. Falls back to the test split's samples when there is no training list."""
-    dataset = dataset or cfg.method.dataset
+    dataset = dataset or split_dataset(cfg)
     key = (dataset, str(cfg.data_path("splits")), str(cfg.data_path(DATASET_ROOTS[dataset])))
     if key not in _AVERAGED:
         available = [s for s in ("train", "val", "test") if s in SPLIT_FILES[dataset]]
@@ -256,6 +277,16 @@ def averaged_intrinsics(cfg: Any, dataset: str | None = None) -> tuple[tuple[flo
     return _AVERAGED[key]
 
 
+def fixed_intrinsics(cfg: Any) -> tuple[tuple[float, ...], ...] | None:
+    """The one normalised (3,3) K of every sample, or None for each sample's calibration
+    (``method.intrinsics``: ``nominal`` = Cityscapes' nominal camera, ``averaged``, ``calibrated``)."""
+    if cfg.method.intrinsics == "nominal":
+        return NOMINAL_K_NORMALISED
+    if cfg.method.intrinsics == "averaged":
+        return averaged_intrinsics(cfg)
+    return None
+
+
 def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth: bool = False) -> FrameDataset:
     """The torch Dataset of ``split`` ("train" | "val" | "test") for ``cfg``.
 
@@ -279,7 +310,9 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         stereo=method.supervision == "stereo" and not test,
         depth_target=method.supervision == "depth" and not test,
         with_depth=with_depth,
-        K_normalised=averaged_intrinsics(cfg) if method.intrinsics == "averaged" else None,
+        resize=cfg.data.resize,
+        stereo_baseline=MONODEPTH2_STEREO_BASELINE if method.stereo_baseline == "monodepth2" else None,
+        K_normalised=fixed_intrinsics(cfg),
     )
     source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)
     return FrameDataset(source, options)

@@ -23,8 +23,8 @@ from typing import Any, Callable, Iterable, Iterator
 import numpy as np
 
 from dipe.evaluate.benchmark import BenchmarkProtocol
-from dipe.evaluate.cityscapes import CITYSCAPES_OBJECT_IDS, CITYSCAPES_REGIONS, object_labels
-from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, scaling_for
+from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
+from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, depth_scale_factor, scaling_for
 from dipe.evaluate.odometry import SNIPPET_LENGTH, TEST_SEQUENCES, OdometryProtocol
 from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
 
@@ -69,14 +69,18 @@ def _bootstrap_args(cfg: Any) -> dict:
 
 def _depth_stream(cfg: Any, loaded: Any, samples: Iterable[Any], desc: str,
                   progress: bool) -> Iterator[tuple[Any, np.ndarray]]:
-    """(sample, predicted depth at network resolution) for every sample, batched inference."""
+    """(sample, predicted depth at network resolution) for every sample, batched inference; the
+    depth times ``depth_scale_factor`` (5.4 for stereo in Monodepth2's convention; the protocols
+    resize through disparity, which is linear, so this equals Monodepth2's scaling after resizing)."""
     from dipe.evaluate.predict import predict_depths
 
+    factor = depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline)
     batch_size = max(1, int(cfg.train.batch_size))
     for batch in _batched(_progress(samples, desc, progress), batch_size):
         preds = predict_depths(loaded.depth, [s.image for s in batch], loaded.height,
-                               loaded.width, loaded.device, bool(cfg.evaluate.flip_post_process))
-        yield from zip(batch, preds)
+                               loaded.width, loaded.device, bool(cfg.evaluate.flip_post_process),
+                               cfg.data.resize)
+        yield from zip(batch, (pred * factor if factor != 1.0 else pred for pred in preds))
 
 
 def _run_eigen(cfg: Any, loaded: Any, progress: bool) -> dict:
@@ -112,13 +116,17 @@ def _run_cityscapes(cfg: Any, loaded: Any, progress: bool) -> dict:
     protocol = RegionProtocol(CITYSCAPES_REGIONS, scaling_for(cfg.method.supervision),
                               cfg.evaluate.min_depth, cfg.evaluate.max_depth, crop=False)
     samples = eval_samples(cfg, "cityscapes")
+    object_ids = OBJECT_LABEL_IDS[cfg.evaluate.cityscapes_objects]
     for sample, pred in _depth_stream(cfg, loaded, samples, "cityscapes", progress):
         if sample.semantic is None:
             raise FileNotFoundError(f"{sample.name}: no gtFine labelIds map for the Cityscapes "
                                     f"object/background regions")
-        protocol.add(sample.depth_gt, pred, object_labels(sample.semantic), sample.name)
+        protocol.add(sample.depth_gt, pred, object_labels(sample.semantic, object_ids), sample.name)
     return {**protocol.summary(**_bootstrap_args(cfg)), "crop": None,
-            "object_label_ids": list(CITYSCAPES_OBJECT_IDS), "scale_from": "background"}
+            "object_label_ids": list(object_ids),
+            "object_label_ids_from": {"code": "the authors' released code (24-32)",
+                                      "text": "the paper's text (24-33)"}[cfg.evaluate.cityscapes_objects],
+            "scale_from": "background"}
 
 
 def _run_benchmark(cfg: Any, loaded: Any, progress: bool) -> dict:
@@ -147,7 +155,7 @@ def _run_odometry(cfg: Any, loaded: Any, progress: bool) -> dict:
         for snippet in _progress(snippets, f"odometry {sequence:02d}", progress):
             pred = predict_snippet_poses(loaded.pose, snippet.images, cfg.method.frames,
                                          cfg.method.pose_input, loaded.height, loaded.width,
-                                         loaded.device)
+                                         loaded.device, cfg.data.resize)
             protocol.add(snippet.poses, pred)
         sequences[f"{sequence:02d}"] = protocol.summary(**_bootstrap_args(cfg))
     return {"sequences": sequences, "snippet_length": SNIPPET_LENGTH,
@@ -186,6 +194,9 @@ def evaluate(cfg: Any, protocol: str, write: bool = True, progress: bool = True,
         scaling_desc = "median: per image, from background pixels only"
     elif scaling == "median":
         scaling_desc = "median: per image"
+    elif depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline) != 1.0:
+        scaling_desc = (f"none: stereo trained with Monodepth2's baseline 0.1, depth multiplied by "
+                        f"{depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline)}")
     else:
         scaling_desc = f"none: {cfg.method.supervision} supervision gives metric depth"
     result = {
@@ -196,6 +207,7 @@ def evaluate(cfg: Any, protocol: str, write: bool = True, progress: bool = True,
         "supervision": cfg.method.supervision,
         "dataset": cfg.method.dataset,
         "scaling": scaling_desc,
+        "depth_scale_factor": depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline),
         "checkpoint": {"path": _relative(loaded.path, cfg.base_dir), "kind": cfg.evaluate.checkpoint,
                        "epoch": loaded.epoch, "step": loaded.step},
         "input_size": [loaded.height, loaded.width],
