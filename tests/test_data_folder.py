@@ -151,9 +151,10 @@ def test_folder_dataset_reads_the_right_neighbours_with_stride(tmp_path):
     # stride 2 keeps frames 0,2,...,10 (6); positions 1..4 are samples; 30% of 4 -> 1 val
     assert len(train) == 3 and len(build_dataset(cfg, "val")) == 1
     item = train[0]  # position 1: frame 2, neighbours frames 0 and 4
-    color = item["color"][0].numpy()
+    color = item["color"][0].numpy()  # uint8 across the worker boundary (docs/contracts.md)
+    assert color.dtype == np.uint8
     for k, expected in enumerate((2, 0, 4)):  # cfg.method.frames order (0, -1, 1)
-        np.testing.assert_allclose(color[k].transpose(1, 2, 0), frames[expected] / 255.0, atol=1e-6)
+        np.testing.assert_array_equal(color[k].transpose(1, 2, 0), frames[expected])
     np.testing.assert_allclose(item["K"].numpy()[:3, :3], [[70, 0, 63], [0, 68, 31], [0, 0, 1]], atol=1e-5)
     split_dir = next((tmp_path / "cache" / "splits").iterdir())
     assert (split_dir / "train_files.txt").read_text() == "0 1\n0 2\n0 3\n"
