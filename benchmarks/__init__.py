@@ -1,0 +1,1 @@
+"""dipe benchmarks (run: python -m benchmarks --help)."""

@@ -1,0 +1,109 @@
+"""The pipeline's wall time per stage, read from the last ``dvc repro`` (nothing is rerun).
+
+``dvc.lock`` records no times, so they come from what the stages leave behind:
+
+- notebook stages: papermill's metadata in the executed notebook (``metadata.papermill``:
+  ``duration`` in seconds, ``start_time``, ``end_time``) of every ``results/notebooks/*.ipynb``
+  that a stage's ``cmd`` in ``dvc.yaml`` writes;
+- training runs: ``seconds`` (and ``steps``, ``samples_per_second``, ``peak_memory_mb``) in each
+  ``<paths.runs>/<profile>/<variant>/done.json`` of the active profile.
+
+A stage whose notebook is missing is listed with ``duration`` null (not run yet here).
+``span_seconds``: from the earliest start to the latest end among the notebooks.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from benchmarks.common import REPO, Settings, table
+
+NAME = "pipeline"
+NOTEBOOK = re.compile(r"results/notebooks/[\w.-]+\.ipynb")
+
+
+def notebook_stages(dvc_yaml: Path) -> dict[str, str]:
+    """stage name -> the executed notebook its command writes (the last ``.ipynb`` of the command
+    under results/notebooks/)."""
+    if not dvc_yaml.is_file():
+        raise FileNotFoundError(f"{dvc_yaml}: no such file (the pipeline definition)")
+    stages = (yaml.safe_load(dvc_yaml.read_text()) or {}).get("stages") or {}
+    out = {}
+    for name, stage in stages.items():
+        body = stage.get("do", stage) if isinstance(stage, dict) else {}
+        found = NOTEBOOK.findall(str(body.get("cmd", "")))
+        if found:
+            out[name] = found[-1]
+    return out
+
+
+def papermill_timing(path: Path) -> dict[str, Any]:
+    """``{"duration", "start_time", "end_time"}`` of an executed notebook (papermill metadata)."""
+    try:
+        meta = json.loads(path.read_text())["metadata"]["papermill"]
+    except (KeyError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: no papermill metadata ({err})") from None
+    return {"duration": meta.get("duration"), "start_time": meta.get("start_time"),
+            "end_time": meta.get("end_time"), "exception": meta.get("exception")}
+
+
+def training_runs(runs: Path) -> list[dict[str, Any]]:
+    """Every finished run under ``runs`` (one ``<variant>/done.json`` each), sorted by variant."""
+    rows = []
+    for done in sorted(runs.glob("*/done.json")):
+        data = json.loads(done.read_text())
+        rows.append({"variant": data.get("variant", done.parent.name), "seconds": data.get("seconds"),
+                     "steps": data.get("steps"), "samples_per_second": data.get("samples_per_second"),
+                     "peak_memory_mb": data.get("peak_memory_mb"), "path": str(done)})
+    return rows
+
+
+def collect(root: Path, runs: Path) -> dict[str, Any]:
+    """The timings of the repository at ``root`` (its dvc.yaml and results/notebooks) and ``runs``."""
+    stages = []
+    for name, notebook in notebook_stages(root / "dvc.yaml").items():
+        path = root / notebook
+        timing = papermill_timing(path) if path.is_file() else {"duration": None}
+        stages.append({"stage": name, "notebook": notebook, **timing})
+    stamps = [(s["start_time"], s["end_time"]) for s in stages if s.get("start_time") and s.get("end_time")]
+    span = None
+    if stamps:
+        start = min(datetime.fromisoformat(a) for a, _ in stamps)
+        end = max(datetime.fromisoformat(b) for _, b in stamps)
+        span = (end - start).total_seconds()
+    trained = training_runs(runs)
+    return {"stages": stages, "span_seconds": span,
+            "notebook_seconds": sum(s["duration"] or 0.0 for s in stages),
+            "training_runs": trained, "training_seconds": sum(r["seconds"] or 0.0 for r in trained)}
+
+
+def run(settings: Settings) -> dict:
+    from benchmarks.common import mini_config
+
+    cfg = mini_config()
+    runs = Path(cfg.paths.runs)
+    runs = (runs if runs.is_absolute() else REPO / runs) / cfg.profile
+    return {"profile": cfg.profile, "runs": str(runs), **collect(REPO, runs),
+            "note": " ".join(__doc__.split("\n\n")[1].split())}
+
+
+def report(result: dict) -> str:
+    rows = [[s["stage"], "not run" if s["duration"] is None else f"{s['duration']:.1f}",
+             s.get("end_time") or ""] for s in result["stages"]]
+    lines = [f"pipeline stages (profile {result['profile']}), from the executed notebooks",
+             table(rows, ["stage", "seconds", "finished"])]
+    if result["span_seconds"] is not None:
+        lines.append(f"first start to last end: {result['span_seconds']:.0f} s")
+    runs = result["training_runs"]
+    if runs:
+        lines.append(f"{len(runs)} training runs in {result['runs']}: {result['training_seconds']:.0f} s in all")
+        lines.append(table([[r["variant"], f"{r['seconds'] or 0:.0f}", r["steps"],
+                             f"{r['samples_per_second'] or float('nan'):.1f}"] for r in runs],
+                           ["variant", "seconds", "steps", "samples/s"]))
+    return "\n".join(lines)

@@ -1,0 +1,236 @@
+"""The training step, taken apart: data, networks' forward, objective, backward, optimiser.
+
+Per multi-scale scheme (standard, full_resolution, weighted; DiPE's masks, the outlier mask on) at
+the ``mini`` size (192x64, batch 8) and the paper's size (640x192, a small batch on the CPU), on
+batches of the ``mini`` synthetic world (``data/synthetic/mini``; at 640x192 its 416x128 frames are
+upsampled by the loader, which costs the same as downsampling KITTI's).
+
+Phases of one step, each timed with a device sync at its boundaries, medians over repeated steps:
+
+- ``data``: the next batch from a DataLoader set up as the trainer sets it up (the profile's
+  ``data.num_workers``, its collate) plus the move to the device;
+- ``networks_forward``: depth network on the target, pose network on each pair;
+- ``objective_forward``: ``module.objective`` on the networks' outputs;
+- ``backward``: ``loss.backward()`` through objective and networks;
+- ``optimiser``: ``Adam.step()`` (plus ``zero_grad``).
+
+``objective_backward`` is timed apart (the objective's forward untimed, then its backward, from
+detached copies of the networks' outputs as leaves), so ``objective`` = its forward + backward and
+``objective_share`` = objective / compute step (networks_forward + objective_forward + backward +
+optimiser; data excluded). The phase split replicates ``MonoTask.forward`` (networks, then the
+objective on the un-jittered pyramids).
+
+``whole_step`` (mini only): the step as the trainer runs it, ``module(batch)`` + backward +
+optimiser with the real loader, and on one cached batch, against ``networks_fwd_bwd``: the networks'
+forward and backward alone on the same batch (a surrogate loss: the sum of the outputs' means).
+The issue's target: whole step (real loader) <= 1.15 x networks_fwd_bwd.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterator
+
+from benchmarks.common import SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table, timed
+
+NAME = "step"
+
+
+def sizes(settings: Settings) -> list[dict[str, int]]:
+    """(height, width, batch) of the two sizes; CUDA: the paper's batches at 640x192."""
+    if settings.quick:
+        return [{"height": 64, "width": 192, "batch": 2}]
+    large_batch = 12 if settings.device.startswith("cuda") else 2
+    return [{"height": 64, "width": 192, "batch": 8}, {"height": 192, "width": 640, "batch": large_batch}]
+
+
+def config_for(scheme: str, height: int, width: int, batch: int) -> Any:
+    return mini_config(f"method.multiscale={scheme}", f"train.height={height}", f"train.width={width}",
+                       f"train.batch_size={batch}", f"train.batch_size_full_resolution={batch}")
+
+
+def build(cfg: Any, device: Any) -> tuple[Any, Any]:
+    """(training module in train mode on ``device``, its Adam optimiser); scratch weights, seed 0."""
+    import torch
+
+    from dipe.train.tasks import build_training_module
+
+    torch.manual_seed(0)
+    module = build_training_module(cfg.method, weights="scratch").to(device).train()
+    params = [p for net in module.nets.values() for p in net.parameters()]
+    return module, torch.optim.Adam(params, lr=cfg.train.learning_rate)
+
+
+def batches(cfg: Any, device: Any) -> Iterator[Any]:
+    """Endless training batches from a DataLoader configured like the trainer's (collated, not
+    yet on the device)."""
+    import torch
+    from torch.utils.data import DataLoader, RandomSampler
+
+    from dipe.data import build_dataset, worker_init_fn
+    from dipe.train.validate import collate
+
+    dataset = build_dataset(cfg, "train")
+    sampler = RandomSampler(dataset, replacement=True, num_samples=10 ** 6,
+                            generator=torch.Generator().manual_seed(0))
+    loader = DataLoader(dataset, batch_size=cfg.batch_size, sampler=sampler, drop_last=True,
+                        num_workers=cfg.data.num_workers, collate_fn=collate,
+                        pin_memory=str(device).startswith("cuda"), worker_init_fn=worker_init_fn)
+    return iter(loader)
+
+
+def network_outputs(module: Any, batch: Any) -> tuple[list, dict]:
+    """The networks' part of ``MonoTask.forward``: (disparities per scale, transforms per source)."""
+    frame_ids = list(module.method.frames)
+    color_aug = batch["color_aug"]
+    disparities = module.depth(color_aug[:, 0])
+    frames = {fid: color_aug[:, i] for i, fid in enumerate(frame_ids)}
+    transforms = module.predict_poses(module.pose, frames, frame_ids, module.method.pose_input)
+    return disparities, transforms
+
+
+def objective_output(module: Any, batch: Any, disparities: Any, transforms: Any) -> Any:
+    """The objective's part of ``MonoTask.forward``."""
+    frame_ids = list(module.method.frames)
+    color = batch["color"]
+    target = [c[:, 0] for c in color]
+    sources = {fid: [c[:, i] for c in color] for i, fid in enumerate(frame_ids) if fid != 0}
+    return module.objective(target=target, sources=sources, disparities=disparities,
+                            transforms=transforms, K=batch["K"], outlier_enabled=True)
+
+
+def surrogate_loss(disparities: Any, transforms: Any) -> Any:
+    """A loss that costs nothing but reaches every network output: the sum of their means."""
+    loss = sum(d.mean() for d in disparities)
+    return loss + sum(t.mean() for t in transforms.values())
+
+
+def phases(module: Any, optimizer: Any, stream: Iterator[Any], device: Any, repeats: int) -> dict:
+    """The five phases over ``repeats`` steps (after one warm-up step): Stopwatch summaries."""
+    names = ("data", "networks_forward", "objective_forward", "backward", "optimiser")
+    watch = Stopwatch(device)
+    for i in range(repeats + 1):
+        marks = [watch.mark()]
+        batch = batch_to_device(next(stream), device)
+        marks.append(watch.mark())
+        disparities, transforms = network_outputs(module, batch)
+        marks.append(watch.mark())
+        out = objective_output(module, batch, disparities, transforms)
+        marks.append(watch.mark())
+        optimizer.zero_grad(set_to_none=True)
+        out.loss.backward()
+        marks.append(watch.mark())
+        optimizer.step()
+        marks.append(watch.mark())
+        if i:  # the first step warms up
+            for name, a, b in zip(names, marks, marks[1:]):
+                watch.add(name, a, b)
+    return watch.summary()
+
+
+def objective_backward(module: Any, batch: Any, device: Any, repeats: int) -> dict:
+    """The objective's backward alone: networks' outputs detached into leaves, forward untimed."""
+    disparities, transforms = network_outputs(module, batch)
+    disparities = [d.detach().requires_grad_() for d in disparities]
+    transforms = {k: t.detach().requires_grad_() for k, t in transforms.items()}
+    watch = Stopwatch(device)
+    for i in range(repeats + 1):
+        out = objective_output(module, batch, disparities, transforms)
+        start = watch.mark()
+        out.loss.backward()
+        if i:
+            watch.add("objective_backward", start, watch.mark())
+        for leaf in [*disparities, *transforms.values()]:
+            leaf.grad = None
+    return watch.summary()["objective_backward"]
+
+
+def networks_fwd_bwd(module: Any, batch: Any, device: Any, repeats: int) -> dict:
+    """The networks' own forward + backward on ``batch`` (surrogate loss)."""
+    def once():
+        module.zero_grad(set_to_none=True)
+        surrogate_loss(*network_outputs(module, batch)).backward()
+    return timed(once, repeats, device=device)
+
+
+def trainer_steps(module: Any, optimizer: Any, next_batch: Any, device: Any, repeats: int) -> dict:
+    """Whole steps as ``dipe.train.loop`` runs them: batch, ``module(batch)``, backward, step."""
+    def once():
+        batch = batch_to_device(next_batch(), device)
+        out = module(batch, outlier_enabled=True)
+        optimizer.zero_grad(set_to_none=True)
+        out.loss.backward()
+        optimizer.step()
+    return timed(once, repeats, device=device)
+
+
+def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool) -> dict:
+    """One scheme at one size: phases, objective backward and share, optionally the whole step."""
+    cfg = config_for(scheme, size["height"], size["width"], size["batch"])
+    device, clock = settings.device, settings.clock
+    module, optimizer = build(cfg, device)
+    stream = batches(cfg, device)
+    repeats = settings.reps()
+    timings = phases(module, optimizer, stream, device, repeats)
+    raw = next(stream)
+    cached = batch_to_device(raw, device)
+    obj_bwd = objective_backward(module, cached, device, repeats)
+    med = {k: median(v, clock) for k, v in timings.items()}
+    compute = med["networks_forward"] + med["objective_forward"] + med["backward"] + med["optimiser"]
+    objective = med["objective_forward"] + median(obj_bwd, clock)
+    row: dict[str, Any] = {
+        "scheme": scheme, **size, "masks": list(cfg.method.masks), "num_workers": cfg.data.num_workers,
+        "clock": clock, "phases": timings, "objective_backward": obj_bwd,
+        "compute_step_s": compute, "step_with_data_s": compute + med["data"],
+        "objective_s": objective, "objective_share": objective / compute,
+        "networks_backward_s": med["backward"] - median(obj_bwd, clock),
+        "samples_per_second": size["batch"] / (compute + med["data"]),
+        "loader_image_dtype": str(raw["color_aug"].dtype),
+    }
+    if whole:
+        nets = networks_fwd_bwd(module, cached, device, repeats)
+        real = trainer_steps(module, optimizer, lambda: next(stream), device, repeats)
+        on_cache = trainer_steps(module, optimizer, lambda: cached, device, repeats)
+        real_s, cached_s, nets_s = (median(t, clock) for t in (real, on_cache, nets))
+        row["whole_step"] = {
+            "networks_fwd_bwd": nets, "real_loader": real, "cached_batch": on_cache,
+            "real_loader_s": real_s, "cached_batch_s": cached_s, "networks_fwd_bwd_s": nets_s,
+            "ratio_to_networks": real_s / nets_s, "ratio_cached_to_networks": cached_s / nets_s,
+            "loader_overhead": real_s / cached_s - 1.0,
+            "samples_per_second": size["batch"] / real_s, "target_ratio": 1.15}
+    return row
+
+
+def run(settings: Settings) -> dict:
+    rows = []
+    for k, size in enumerate(sizes(settings)):
+        for scheme in SCHEMES:
+            rows.append(breakdown(scheme, size, settings, whole=(k == 0 and scheme == "weighted")))
+    return {"rows": rows, "clock": settings.clock, "threads": settings.threads,
+            "note": " ".join(__doc__.split("\n\n")[2].split())}
+
+
+def report(result: dict) -> str:
+    lines = []
+    header = ["scheme", "size", "data", "nets fwd", "obj fwd", "obj bwd", "backward", "optim",
+              "step", "obj share", "samples/s"]
+    rows = []
+    for r in result["rows"]:
+        m = {k: median(v, r["clock"]) for k, v in r["phases"].items()}
+        rows.append([r["scheme"], f"{r['width']}x{r['height']} b{r['batch']}", f"{m['data']:.3f}",
+                     f"{m['networks_forward']:.3f}", f"{m['objective_forward']:.3f}",
+                     f"{median(r['objective_backward'], r['clock']):.3f}", f"{m['backward']:.3f}",
+                     f"{m['optimiser']:.3f}", f"{r['compute_step_s']:.3f}",
+                     f"{r['objective_share']:.1%}", f"{r['samples_per_second']:.1f}"])
+    lines.append(f"training step, {result['clock']} seconds on {result['threads'] or 'all'} thread(s) (medians; "
+                 "step = compute without data; obj bwd is part of backward)")
+    lines.append(table(rows, header))
+    for r in result["rows"]:
+        if "whole_step" in r:
+            w = r["whole_step"]
+            lines.append(
+                f"whole {r['scheme']} step {r['width']}x{r['height']} b{r['batch']} as the trainer runs it: "
+                f"{w['real_loader_s']:.3f} s real loader, {w['cached_batch_s']:.3f} s cached "
+                f"batch (loader {w['loader_overhead']:+.1%}), networks fwd+bwd {w['networks_fwd_bwd_s']:.3f} s "
+                f"-> {w['ratio_to_networks']:.2f}x (target <= {w['target_ratio']}x), "
+                f"{w['samples_per_second']:.1f} samples/s")
+    return "\n".join(lines)

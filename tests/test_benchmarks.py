@@ -1,0 +1,117 @@
+"""The benchmarks: the command runs and writes valid JSON; the pieces that compute figures are
+checked on hand-made inputs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from benchmarks import common, efficiency, pipeline
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1"}
+    return subprocess.run([sys.executable, "-m", "benchmarks", *args], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_quick_eval_and_pipeline_write_valid_json(tmp_path):
+    proc = _run("--quick", "eval", "pipeline", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    for name in ("eval", "pipeline"):
+        record = json.loads((tmp_path / f"{name}.json").read_text())
+        assert record["benchmark"] == name
+        machine = record["machine"]
+        assert machine["cpu_count"] == os.cpu_count()
+        assert len(machine["loadavg"]) == 3 and len(record["loadavg_before"]) == 3
+        assert record["seconds"] > 0
+    protocols = json.loads((tmp_path / "eval.json").read_text())["rows"]
+    assert [r["protocol"] for r in protocols] == ["eigen", "regions", "benchmark", "cityscapes", "odometry"]
+    assert all(r["images"] == 4 and r["images_per_second"] > 0 for r in protocols)
+    assert "== eval" in proc.stdout and "eigen" in proc.stdout
+
+
+def test_unknown_benchmark_is_a_one_line_error(tmp_path):
+    proc = _run("stepp", "--out", str(tmp_path))
+    assert proc.returncode == 2
+    assert "unknown benchmark 'stepp'" in proc.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_summarise_and_timed_count_what_they_should():
+    s = common.summarise([3.0, 1.0, 2.0, 10.0])
+    assert s["median"] == 2.5 and s["min"] == 1.0 and s["max"] == 10.0 and s["n"] == 4
+    calls = []
+    t = common.timed(lambda: calls.append(1), repeats=3, warmup=2)
+    assert len(calls) == 5 and t["wall"]["n"] == 3 and t["cpu"]["n"] == 3
+    with pytest.raises(ValueError, match="repeats = 0"):
+        common.timed(lambda: None, repeats=0)
+
+
+def _notebook(path: Path, duration: float, start: str, end: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = {"papermill": {"duration": duration, "start_time": start, "end_time": end, "exception": None}}
+    path.write_text(json.dumps({"cells": [], "metadata": meta, "nbformat": 4, "nbformat_minor": 5}))
+
+
+def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n"
+        "  data_prep:\n"
+        "    cmd: papermill notebooks/01_a.ipynb results/notebooks/01_a.ipynb -p profile ${profile}\n"
+        "  train:\n"
+        "    foreach: [x, y]\n"
+        "    do:\n"
+        "      cmd: python -m dipe train --variant ${item}\n"
+        "  tables:\n"
+        "    cmd: >-\n"
+        "      papermill notebooks/02_b.ipynb\n"
+        "      results/notebooks/02_b.ipynb\n"
+        "  figures:\n"
+        "    cmd: papermill notebooks/03_c.ipynb results/notebooks/03_c.ipynb\n")
+    _notebook(tmp_path / "results/notebooks/01_a.ipynb", 12.5,
+              "2026-12-13T14:00:00+00:00", "2026-12-13T14:00:12.500000+00:00")
+    _notebook(tmp_path / "results/notebooks/02_b.ipynb", 30.0,
+              "2026-12-13T14:05:00+00:00", "2026-12-13T14:05:30+00:00")
+    runs = tmp_path / "runs" / "mini"
+    for variant, seconds in (("dipe", 100.0), ("baseline2", 80.5)):
+        (runs / variant).mkdir(parents=True)
+        (runs / variant / "done.json").write_text(json.dumps(
+            {"variant": variant, "seconds": seconds, "steps": 240, "samples_per_second": 9.0}))
+    result = pipeline.collect(tmp_path, runs)
+    assert [(s["stage"], s["duration"]) for s in result["stages"]] == [
+        ("data_prep", 12.5), ("tables", 30.0), ("figures", None)]
+    assert result["span_seconds"] == pytest.approx(330.0)  # 14:00:00 to 14:05:30
+    assert result["notebook_seconds"] == pytest.approx(42.5)
+    assert [r["variant"] for r in result["training_runs"]] == ["baseline2", "dipe"]
+    assert result["training_seconds"] == pytest.approx(180.5)
+
+
+def test_pipeline_names_a_notebook_without_papermill_metadata(tmp_path):
+    bad = tmp_path / "x.ipynb"
+    bad.write_text(json.dumps({"cells": [], "metadata": {}}))
+    with pytest.raises(ValueError, match="x.ipynb: no papermill metadata"):
+        pipeline.papermill_timing(bad)
+    with pytest.raises(FileNotFoundError, match="dvc.yaml"):
+        pipeline.notebook_stages(tmp_path / "dvc.yaml")
+
+
+def test_efficiency_ratios_are_over_full_resolution_with_dipe_masks():
+    def row(scheme, masks, seconds, mb):
+        return {"scheme": scheme, "masks": masks, "batch": 2, "peak_memory_mb": mb,
+                "step_peak_over_rest_mb": mb / 2, "step": {"cpu": {"median": seconds}}}
+
+    rows = [row("standard", "dipe", 3.0, 600.0), row("full_resolution", "dipe", 4.0, 800.0),
+            row("weighted", "dipe", 2.0, 500.0), row("full_resolution", "monodepth2", 8.0, 1600.0)]
+    r = efficiency.ratios(rows, "cpu")["2"]
+    assert r["weighted_over_full_resolution"] == {"time": 0.5, "memory": 0.625,
+                                                  "memory_step_peak_over_rest": 0.625}
+    assert r["standard_over_full_resolution"]["time"] == 0.75
+    assert r["standard_over_full_resolution"]["memory"] == 0.75
