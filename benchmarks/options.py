@@ -126,7 +126,7 @@ def compare(rows: list[dict], clock: str) -> None:
 
 
 def run(settings: Settings) -> dict:
-    steps = 4 if settings.quick else 20
+    steps = 4 if settings.quick else 12
     names = ["eager", "channels_last"] if settings.quick else OPTIONS
     rows = [run_case({"option": name, "steps": steps, "threads": settings.threads},
                      timeout=120 if settings.quick else 900) for name in names]

@@ -20,17 +20,18 @@ detached copies of the networks' outputs as leaves), so ``objective`` = its forw
 optimiser; data excluded). The phase split replicates ``MonoTask.forward`` (networks, then the
 objective on the un-jittered pyramids).
 
-``whole_step`` (mini only): the step as the trainer runs it, ``module(batch)`` + backward +
-optimiser with the real loader, and on one cached batch, against ``networks_fwd_bwd``: the networks'
-forward and backward alone on the same batch (a surrogate loss: the sum of the outputs' means).
-The issue's target: whole step (real loader) <= 1.15 x networks_fwd_bwd.
+``whole_step`` (weighted at the mini size only): the step as the trainer runs it, ``module(batch)``
++ backward + optimiser with the real loader, and on one cached batch, against ``networks_fwd_bwd``:
+the networks' forward and backward alone on the same batch (a surrogate loss: the sum of the
+outputs' means); the three interleaved, twice the repeats. The issue's target: whole step (real
+loader) <= 1.15 x networks_fwd_bwd.
 """
 
 from __future__ import annotations
 
 from typing import Any, Iterator
 
-from benchmarks.common import SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table, timed
+from benchmarks.common import SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table
 
 NAME = "step"
 
@@ -144,23 +145,36 @@ def objective_backward(module: Any, batch: Any, device: Any, repeats: int) -> di
     return watch.summary()["objective_backward"]
 
 
-def networks_fwd_bwd(module: Any, batch: Any, device: Any, repeats: int) -> dict:
-    """The networks' own forward + backward on ``batch`` (surrogate loss)."""
-    def once():
+def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], cached: Any, device: Any,
+                repeats: int) -> dict:
+    """Interleaved, so that a change of load on a shared machine hits all three alike:
+
+    - ``networks_fwd_bwd``: the networks' own forward + backward on ``cached`` (surrogate loss);
+    - ``real_loader`` / ``cached_batch``: whole steps as ``dipe.train.loop`` runs them (next batch,
+      to the device, ``module(batch)``, zero_grad, backward, Adam step) with the real loader / on
+      the one cached batch.
+    """
+    def networks():
         module.zero_grad(set_to_none=True)
-        surrogate_loss(*network_outputs(module, batch)).backward()
-    return timed(once, repeats, device=device)
+        surrogate_loss(*network_outputs(module, cached)).backward()
 
-
-def trainer_steps(module: Any, optimizer: Any, next_batch: Any, device: Any, repeats: int) -> dict:
-    """Whole steps as ``dipe.train.loop`` runs them: batch, ``module(batch)``, backward, step."""
-    def once():
-        batch = batch_to_device(next_batch(), device)
+    def step(batch):
+        batch = batch_to_device(batch, device)
         out = module(batch, outlier_enabled=True)
         optimizer.zero_grad(set_to_none=True)
         out.loss.backward()
         optimizer.step()
-    return timed(once, repeats, device=device)
+
+    runs = {"networks_fwd_bwd": networks, "real_loader": lambda: step(next(stream)),
+            "cached_batch": lambda: step(cached)}
+    watch = Stopwatch(device)
+    for i in range(repeats + 1):
+        for name, fn in runs.items():
+            start = watch.mark()
+            fn()
+            if i:  # the first round warms up
+                watch.add(name, start, watch.mark())
+    return watch.summary()
 
 
 def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool) -> dict:
@@ -187,9 +201,8 @@ def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool
         "loader_image_dtype": str(raw["color_aug"].dtype),
     }
     if whole:
-        nets = networks_fwd_bwd(module, cached, device, repeats)
-        real = trainer_steps(module, optimizer, lambda: next(stream), device, repeats)
-        on_cache = trainer_steps(module, optimizer, lambda: cached, device, repeats)
+        whole_timings = whole_steps(module, optimizer, stream, cached, device, 2 * repeats)
+        nets, real, on_cache = (whole_timings[k] for k in ("networks_fwd_bwd", "real_loader", "cached_batch"))
         real_s, cached_s, nets_s = (median(t, clock) for t in (real, on_cache, nets))
         row["whole_step"] = {
             "networks_fwd_bwd": nets, "real_loader": real, "cached_batch": on_cache,
