@@ -9,8 +9,8 @@ subprocess so that each peak memory is its own. Random images, scratch weights (
 depend on the values). Reported: median step time and peak memory, and the ratios
 weighted / full-resolution and standard / full-resolution (both with DiPE's masks).
 
-Peak memory: on the CPU the growth of the process's peak resident set (``getrusage`` ``ru_maxrss``)
-over its value after setup (networks, optimiser and batch built, no step taken: the growth includes
+Peak memory: on the CPU the growth of the process's peak resident set (``VmHWM`` in
+/proc/self/status; ``ru_maxrss`` would do but for the reset below) over its resident set after setup (networks, optimiser and batch built, no step taken: the growth includes
 the gradients and Adam's state), and ``step_peak_over_rest_mb``: a step's peak over the resident
 set after the first step (Linux resets the peak through /proc/self/clear_refs). The child runs
 with a fixed glibc mmap threshold so that freed tensors leave the resident set at once (with the
@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -92,7 +91,7 @@ def child(spec: dict) -> dict:
     params = [p for net in module.nets.values() for p in net.parameters()]
     optimizer = torch.optim.Adam(params, lr=1e-4)
     batch = random_batch(cfg.method, spec["batch"], spec["height"], spec["width"], device)
-    rss_setup = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+    rss_setup = proc_status_mb("VmRSS")
     if device.type == "cuda":
         torch.cuda.synchronize()
         setup_cuda = torch.cuda.memory_allocated(device) / 2 ** 20
@@ -109,12 +108,13 @@ def child(spec: dict) -> dict:
             watch.add("step", start, watch.mark())
         else:
             del out
+            peak_before_reset = proc_status_mb("VmHWM")  # set-up and the warm-up step
             rest = reset_peak_rss()  # gradients and Adam state exist from here on
-    result = {**spec, "step": watch.summary()["step"],
-              "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    peak_after = proc_status_mb("VmHWM")  # since the reset (all of it where there was none)
+    result = {**spec, "step": watch.summary()["step"], "peak_rss_mb": max(peak_before_reset, peak_after),
               "rss_after_setup_mb": rss_setup, "loss": float(out.loss.detach())}
     if rest is not None:
-        result["step_peak_over_rest_mb"] = proc_status_mb("VmHWM") - rest
+        result["step_peak_over_rest_mb"] = peak_after - rest
     if device.type == "cuda":
         result["peak_cuda_mb"] = torch.cuda.max_memory_allocated(device) / 2 ** 20
         result["cuda_after_setup_mb"] = setup_cuda
