@@ -26,3 +26,291 @@ stages:
     metrics:
       - results/metrics/data/${profile}.json:
           cache: false
+
+  # One training per variant of params.yaml (`train@<variant>`): a new or changed variant retrains
+  # only itself. The run folder is not DVC-cached and not in git; --restart because DVC reruns a
+  # stage exactly when its code, data or parameters changed, so the old run is stale then.
+  # (An encoder-pretraining stage, if the recipe gets one, goes here; the train stages then list
+  # its output among their deps.)
+  train:
+    foreach: ${variants}
+    do:
+      cmd: python -m dipe train --variant ${key} --restart
+      deps:
+        - data/prepared/${profile}.json
+        - dipe/train
+        - dipe/nets
+        - dipe/data
+        - dipe/objective.py
+        - dipe/masks.py
+        - dipe/photometric.py
+        - dipe/geometry.py
+        - dipe/config.py
+      params:
+        - profile
+        - method
+        - variants.${key}
+        - profiles.${profile}.train
+        - profiles.${profile}.data
+      outs:
+        - runs/${profile}/${key}/checkpoints:
+            cache: false
+            persist: true
+        - runs/${profile}/${key}/snapshots:
+            cache: false
+            persist: true
+        - runs/${profile}/${key}/done.json:
+            cache: false
+            persist: true
+      metrics:
+        - runs/${profile}/${key}/dvclive/metrics.json:
+            cache: false
+            persist: true
+      plots:
+        - runs/${profile}/${key}/dvclive/plots/metrics:
+            cache: false
+            persist: true
+            x: step
+
+  eval_eigen:
+    foreach: ${pipeline.evaluate.eigen}
+    do:
+      cmd: python -m dipe evaluate --variant ${item} --protocol eigen --quiet
+      deps:
+        - runs/${profile}/${item}/checkpoints
+        - data/prepared/${profile}.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - profile
+        - method
+        - variants.${item}
+        - profiles.${profile}.train
+        - profiles.${profile}.evaluate
+      metrics:
+        - results/metrics/eigen/${item}.json:
+            cache: false
+
+  eval_benchmark:
+    foreach: ${pipeline.evaluate.benchmark}
+    do:
+      cmd: python -m dipe evaluate --variant ${item} --protocol benchmark --quiet
+      deps:
+        - runs/${profile}/${item}/checkpoints
+        - data/prepared/${profile}.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - profile
+        - method
+        - variants.${item}
+        - profiles.${profile}.train
+        - profiles.${profile}.evaluate
+      metrics:
+        - results/metrics/benchmark/${item}.json:
+            cache: false
+
+  eval_regions:
+    foreach: ${pipeline.evaluate.regions}
+    do:
+      cmd: python -m dipe evaluate --variant ${item} --protocol regions --quiet
+      deps:
+        - runs/${profile}/${item}/checkpoints
+        - data/prepared/${profile}.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - profile
+        - method
+        - variants.${item}
+        - profiles.${profile}.train
+        - profiles.${profile}.evaluate
+      metrics:
+        - results/metrics/regions/${item}.json:
+            cache: false
+
+  eval_odometry:
+    foreach: ${pipeline.evaluate.odometry}
+    do:
+      cmd: python -m dipe evaluate --variant ${item} --protocol odometry --quiet
+      deps:
+        - runs/${profile}/${item}/checkpoints
+        - data/prepared/${profile}.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - profile
+        - method
+        - variants.${item}
+        - profiles.${profile}.train
+        - profiles.${profile}.evaluate
+      metrics:
+        - results/metrics/odometry/${item}.json:
+            cache: false
+
+  eval_cityscapes:
+    foreach: ${pipeline.evaluate.cityscapes}
+    do:
+      cmd: python -m dipe evaluate --variant ${item} --protocol cityscapes --quiet
+      deps:
+        - runs/${profile}/${item}/checkpoints
+        - data/prepared/${profile}.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - profile
+        - method
+        - variants.${item}
+        - profiles.${profile}.train
+        - profiles.${profile}.evaluate
+      metrics:
+        - results/metrics/cityscapes/${item}.json:
+            cache: false
+
+  # The notebooks: each reads the metrics of its tables, writes them and its figures.
+
+  train_baselines:
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/02_train_baselines.ipynb
+      results/notebooks/02_train_baselines.ipynb -p profile ${profile} -p results_dir ${paths.results}
+    deps:
+      - notebooks/02_train_baselines.ipynb
+      - dipe/report
+      - results/metrics/eigen
+      - results/metrics/benchmark
+      - runs/${profile}/dipe/checkpoints
+      - runs/${profile}/baseline2/checkpoints
+      - runs/${profile}/monodepth2_m/checkpoints
+    params:
+      - profile
+    outs:
+      - results/notebooks/02_train_baselines.ipynb:
+          cache: false
+      - results/tables/table_1.md:
+          cache: false
+      - results/tables/table_1.csv:
+          cache: false
+      - results/tables/table_1.tex:
+          cache: false
+      - results/tables/table_2.md:
+          cache: false
+      - results/tables/table_2.csv:
+          cache: false
+      - results/tables/table_2.tex:
+          cache: false
+      - results/figures/fig4_qualitative_eigen.png:
+          cache: false
+
+  ablations:
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/03_ablations.ipynb
+      results/notebooks/03_ablations.ipynb -p profile ${profile} -p results_dir ${paths.results}
+    deps:
+      - notebooks/03_ablations.ipynb
+      - dipe/report
+      - results/metrics/eigen
+      - runs/${profile}/dipe/snapshots
+    params:
+      - profile
+    outs:
+      - results/notebooks/03_ablations.ipynb:
+          cache: false
+      - results/tables/table_3.md:
+          cache: false
+      - results/tables/table_3.csv:
+          cache: false
+      - results/tables/table_3.tex:
+          cache: false
+      - results/tables/table_f_sweep.md:
+          cache: false
+      - results/tables/table_f_sweep.csv:
+          cache: false
+      - results/tables/table_f_sweep.tex:
+          cache: false
+      - results/figures/fig3_error_distribution.png:
+          cache: false
+
+  motion_patterns:
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/04_motion_patterns.ipynb
+      results/notebooks/04_motion_patterns.ipynb -p profile ${profile} -p results_dir ${paths.results}
+    deps:
+      - notebooks/04_motion_patterns.ipynb
+      - dipe/report
+      - results/metrics/regions
+      - runs/${profile}/dipe/checkpoints
+      - runs/${profile}/baseline2/checkpoints
+      - runs/${profile}/monodepth2_m/checkpoints
+    params:
+      - profile
+    outs:
+      - results/notebooks/04_motion_patterns.ipynb:
+          cache: false
+      - results/tables/table_4.md:
+          cache: false
+      - results/tables/table_4.csv:
+          cache: false
+      - results/tables/table_4.tex:
+          cache: false
+      - results/figures/fig5_qualitative_moving.png:
+          cache: false
+
+  odometry:
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/05_odometry.ipynb
+      results/notebooks/05_odometry.ipynb -p profile ${profile} -p results_dir ${paths.results}
+    deps:
+      - notebooks/05_odometry.ipynb
+      - dipe/report
+      - results/metrics/odometry
+    params:
+      - profile
+    outs:
+      - results/notebooks/05_odometry.ipynb:
+          cache: false
+      - results/tables/table_5.md:
+          cache: false
+      - results/tables/table_5.csv:
+          cache: false
+      - results/tables/table_5.tex:
+          cache: false
+
+  cityscapes:
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/06_cityscapes.ipynb
+      results/notebooks/06_cityscapes.ipynb -p profile ${profile} -p results_dir ${paths.results}
+    deps:
+      - notebooks/06_cityscapes.ipynb
+      - dipe/report
+      - results/metrics/cityscapes
+      - runs/${profile}/cs_dipe/checkpoints
+      - runs/${profile}/cs_baseline2/checkpoints
+      - runs/${profile}/cs_monodepth2/checkpoints
+    params:
+      - profile
+    outs:
+      - results/notebooks/06_cityscapes.ipynb:
+          cache: false
+      - results/tables/table_6.md:
+          cache: false
+      - results/tables/table_6.csv:
+          cache: false
+      - results/tables/table_6.tex:
+          cache: false
+      - results/figures/fig7_qualitative_cityscapes.png:
+          cache: false

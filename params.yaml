@@ -154,3 +154,18 @@ variants:
 paths:
   runs: runs
   results: results
+
+# What `dvc repro` runs. Every variant above is trained by its own stage `train@<variant>`; each
+# evaluation protocol has one stage per variant listed here (`eval_<protocol>@<variant>`), whose
+# results/metrics/<protocol>/<variant>.json the tables read (dipe/report/paper_numbers.yaml maps
+# the paper's rows to variants). A new ablation: a variant above + its name in a list here.
+pipeline:
+  evaluate:
+    eigen: [dipe, dorn, monodepth2_s, monodepth2_m,
+            baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
+            baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
+            baseline2_weighted, dipe_f1000, dipe_f0500, dipe_f0125]
+    benchmark: [benchmark_dipe, benchmark_monodepth2]
+    regions: [dipe, dorn, monodepth2_s, monodepth2_m, baseline2_weighted]
+    odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
+    cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]

@@ -1,6 +1,6 @@
 """Typed configuration resolved from ``params.yaml``.
 
-``params.yaml`` holds every knob of the project. It has five top-level keys:
+``params.yaml`` holds every knob of the project. It has six top-level keys:
 
 ``profile``
     the active profile name (``smoke``, ``mini`` or ``paper``).
@@ -13,6 +13,10 @@
     ``train:`` key). A new ablation is a new entry here and nothing else.
 ``paths``
     where runs (checkpoints, logs) and results are written.
+``pipeline``
+    what ``dvc repro`` runs beyond training every variant: ``evaluate`` maps each evaluation
+    protocol to the variants evaluated under it (read by ``dvc.yaml``'s ``eval_<protocol>``
+    stages; checked by :func:`pipeline_evaluations`).
 
 Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← command-line overrides
 (``key.sub=value``). Every key is validated against the dataclasses below; an unknown key names
@@ -49,6 +53,8 @@ __all__ = [
     "MASK_NAMES",
     "DATASETS",
     "load_params",
+    "pipeline_evaluations",
+    "PIPELINE_PROTOCOLS",
     "resolve",
     "load_config",
     "list_variants",
@@ -457,7 +463,9 @@ def _merge(base: dict, override: Mapping[str, Any]) -> dict:
 # --------------------------------------------------------------------------------------------
 # Public entry points
 # --------------------------------------------------------------------------------------------
-_TOP_KEYS = ("profile", "profiles", "method", "variants", "paths")
+_TOP_KEYS = ("profile", "profiles", "method", "variants", "paths", "pipeline")
+# the evaluation protocols (dipe.evaluate.run.PROTOCOLS; a test keeps the two equal)
+PIPELINE_PROTOCOLS = ("eigen", "benchmark", "regions", "cityscapes", "odometry")
 
 
 def load_params(path: str | Path = "params.yaml") -> dict:
@@ -474,6 +482,10 @@ def load_params(path: str | Path = "params.yaml") -> dict:
     for key in params:
         if key not in _TOP_KEYS:
             raise ConfigError(f"unknown key {key!r} at the top level of {path}" + _suggest(key, _TOP_KEYS))
+    try:
+        pipeline_evaluations(params)
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {err}") from None
     return params
 
 
@@ -487,6 +499,43 @@ def parse_override(text: str) -> tuple[list[str], Any]:
 
 def list_variants(params: Mapping[str, Any]) -> list[str]:
     return list((params.get("variants") or {}).keys())
+
+
+def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
+    """``pipeline.evaluate`` of params.yaml: protocol -> the variants evaluated under it.
+
+    Every protocol must be one of :data:`PIPELINE_PROTOCOLS` and every variant a key of
+    ``variants``; a list may not repeat a name. Errors name the key and the value."""
+    block = params.get("pipeline")
+    if block is None:
+        return {}
+    if not isinstance(block, Mapping):
+        raise ConfigError("pipeline: expected a mapping with the key 'evaluate'")
+    for key in block:
+        if key != "evaluate":
+            raise ConfigError(f"unknown key {key!r} in pipeline" + _suggest(key, ("evaluate",)))
+    evaluate = block.get("evaluate") or {}
+    if not isinstance(evaluate, Mapping):
+        raise ConfigError("pipeline.evaluate: expected a mapping protocol -> list of variants")
+    known = list_variants(params)
+    out: dict[str, list[str]] = {}
+    for protocol, names in evaluate.items():
+        if protocol not in PIPELINE_PROTOCOLS:
+            raise ConfigError(f"unknown protocol {protocol!r} in pipeline.evaluate"
+                              + _suggest(str(protocol), PIPELINE_PROTOCOLS))
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ConfigError(f"pipeline.evaluate.{protocol}: expected a list of variant names, "
+                              f"got {names!r}")
+        for name in names:
+            if name not in known:
+                raise ConfigError(f"pipeline.evaluate.{protocol}: unknown variant {name!r}"
+                                  + _suggest(name, known))
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ConfigError(f"pipeline.evaluate.{protocol}: variant(s) listed twice: "
+                              + ", ".join(repeated))
+        out[str(protocol)] = list(names)
+    return out
 
 
 def resolve(

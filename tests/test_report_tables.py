@@ -13,8 +13,9 @@ from dipe.io import atomic_write_json, read_json
 from dipe.report.paper import load_paper_numbers
 from dipe.report.results import (load_metrics, metric_interval, metric_value, metrics_path,
                                  region_amount, region_percent)
-from dipe.report.tables import (DASH, build_table, build_tables, render_markdown, table_filename,
-                                write_tables)
+from dipe.report.render import (render_csv, render_latex, render_markdown, table_filename,
+                                table_grid, write_tables)
+from dipe.report.tables import DASH, build_table, build_tables
 
 evaluate = pytest.importorskip("dipe.evaluate")
 from dipe.evaluate.benchmark import BenchmarkProtocol  # noqa: E402
@@ -159,12 +160,20 @@ def test_table_i_puts_the_reproduced_value_beside_the_papers(tmp_path, paper):
     assert cell.paper == 0.112
     assert table.row(label="Eigen et al.").status == "paper only"
     assert table.row(variant="monodepth2_m").status == "missing"
-    text = render_markdown(table)
+    lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
     lo, hi = data["intervals"]["abs_rel"]
-    expected = f"{data['metrics']['abs_rel']:.3f} [{lo:.3f}, {hi:.3f}] (paper 0.112)"
-    assert expected in text
-    assert f"{DASH} (paper 0.115)" in text  # Monodepth2 (M): no metrics
-    assert "(paper 0.203)" in text  # Eigen et al.: the paper's value only
+    ours = next(i for i, ln in enumerate(lines) if "ours: `dipe`" in ln)
+    abs_rel = lines[0].split("|").index(" Abs Rel ↓ ")
+    assert lines[ours].split("|")[abs_rel].strip() == (
+        f"{data['metrics']['abs_rel']:.3f} ({lo:.3f}–{hi:.3f})")
+    # the paper's value on the next line, in the same column
+    assert lines[ours + 1].split("|")[2].strip() == "paper"
+    assert lines[ours + 1].split("|")[abs_rel].strip() == "0.112"
+    m2 = next(i for i, ln in enumerate(lines) if "ours: `monodepth2_m`" in ln)
+    assert lines[m2].split("|")[abs_rel].strip() == DASH  # Monodepth2 (M): no metrics
+    assert lines[m2 + 1].split("|")[abs_rel].strip() == "0.115"
+    eigen = next(ln for ln in lines if ln.startswith("| Eigen et al."))
+    assert "reported only" in eigen and eigen.split("|")[abs_rel].strip() == "0.203"
 
 
 def test_missing_metrics_never_crash_nor_invent(tmp_path, paper):
@@ -220,7 +229,9 @@ def test_table_v_shows_mean_and_std_per_sequence(tmp_path, paper):
     assert row.cells["10/ate_std"].paper == 0.008
     text = render_markdown(table)
     assert f"{s09['ate_mean']:.3f} ± {s09['ate_std']:.3f}" in text
-    assert "(paper 0.012 ± 0.006)" in text
+    ours = next(ln for ln in text.splitlines() if "ours: `odom_dipe_5`" in ln)
+    paper_line = text.splitlines()[text.splitlines().index(ours) + 1]
+    assert "| paper |" in paper_line and "0.012 ± 0.006" in paper_line
     assert table.row(label="Monodepth2").variant is None
 
 
@@ -230,7 +241,10 @@ def test_table_ii_benchmark(tmp_path, paper):
     row = table.row(variant="benchmark_dipe")
     assert row.cells["silog"].reproduced == pytest.approx(data["metrics"]["silog"])
     text = render_markdown(table)
-    assert "(paper 14.84)" in text and "sqErrorRel" in text and "iRMSE" in text
+    assert "| 14.84 |" in text and "sqErrorRel" in text and "iRMSE" in text
+    assert "val_selection_cropped" not in text  # build_table alone adds no protocol note
+    built = build_tables(tmp_path, paper, table_ids=["II"])[0]
+    assert any("val_selection_cropped" in n and "server" in n for n in built.notes)
 
 
 def test_f_sweep_has_no_paper_values(tmp_path, paper):
@@ -239,7 +253,7 @@ def test_f_sweep_has_no_paper_values(tmp_path, paper):
     assert [r.columns["f"] for r in table.rows] == [1.0, 0.5, 0.25, 0.125]
     assert table.row(variant="dipe_f0500").status == "missing"
     text = render_markdown(table)
-    assert "paper" not in text.split("\n\n")[1]  # the table body quotes no paper value
+    assert not any("| paper |" in ln for ln in text.splitlines())  # no paper value to quote
     assert "dipe_f0500.json (missing)" in text
 
 
@@ -267,18 +281,21 @@ def test_markdown_rows_have_the_headers_width(paper, table_id):
     lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
     widths = {len(re.findall(r"(?<!\\)\|", ln)) for ln in lines}
     assert len(widths) == 1
-    assert len(lines) == 2 + len(table.rows)
+    paper_lines = sum(1 for r in table.rows if r.variant is not None
+                      and any(c.paper is not None for c in r.cells.values()))
+    assert len(lines) == 2 + len(table.rows) + paper_lines
 
 
 def test_write_tables_writes_each_file_atomically(tmp_path, paper):
     write_metrics(tmp_path, "eigen", "dipe", eigen_json("dipe"))
-    paths = write_tables(tmp_path, paper)
+    paths = write_tables(tmp_path, build_tables(tmp_path, paper))
     names = sorted(p.name for p in paths)
-    assert names == sorted([f"table_{n}.md" for n in range(1, 7)] + ["table_f_sweep.md"])
-    assert table_filename("IV") == "table_4.md"
+    assert names == sorted(f"table_{n}.{ext}" for n in [*range(1, 7), "f_sweep"]
+                           for ext in ("md", "csv", "tex"))
+    assert table_filename("IV") == "table_4.md" and table_filename("I", "tex") == "table_1.tex"
     folder = tmp_path / "tables"
     assert sorted(p.name for p in folder.iterdir()) == names  # no temporary files left
-    assert "(paper 0.112)" in (folder / "table_1.md").read_text()
+    assert "| 0.112 |" in (folder / "table_1.md").read_text()
     assert (folder / "table_3.md").read_text().count("`dipe`") == 1
 
 
@@ -294,3 +311,33 @@ def test_metrics_from_different_profiles_are_flagged(paper):
 def test_bad_metrics_argument_is_a_clear_error(paper):
     with pytest.raises(TypeError, match="metrics for 'dipe'"):
         build_table(paper.table("I"), {"dipe": [1, 2, 3]})
+
+
+def test_csv_keeps_full_precision_and_both_sources(tmp_path, paper):
+    import csv
+    import io
+
+    data = eigen_json("dipe")
+    table = build_table(paper.table("I"), {"dipe": data})
+    rows = list(csv.DictReader(io.StringIO(render_csv(table))))
+    ours = next(r for r in rows if r["variant"] == "dipe" and r["source"] == "ours")
+    theirs = next(r for r in rows if r["variant"] == "dipe" and r["source"] == "paper")
+    assert float(ours["abs_rel"]) == data["metrics"]["abs_rel"]  # not rounded
+    assert [float(ours["abs_rel_lo"]), float(ours["abs_rel_hi"])] == data["intervals"]["abs_rel"]
+    assert float(theirs["abs_rel"]) == 0.112 and theirs["abs_rel_lo"] == ""
+    other = next(r for r in rows if r["method"] == "Eigen et al.")
+    assert other["source"] == "paper" and other["variant"] == "" and float(other["a1"]) == 0.702
+    # every paper row of the table once, plus one line per reproduced variant
+    assert sum(r["source"] == "ours" for r in rows) == len(paper.table("I").variants())
+
+
+def test_latex_has_one_line_per_grid_row_and_escapes(paper):
+    table = build_table(paper.table("I"), {}, {"monodepth2_m": "Monodepth2-M (ours)"})
+    tex = render_latex(table)
+    header, grid = table_grid(table)
+    body = tex.split("\\midrule\n")[1].split("\\bottomrule")[0]
+    assert body.count("\\\\\n") == len(grid)
+    assert "monodepth2\\_m" in tex and "`" not in tex
+    assert re.search(r"(?<!\\)[_%#]", tex) is None  # every special character escaped
+    assert tex.startswith("\\begin{table}") and tex.rstrip().endswith("\\end{table}")
+    assert all(line.count(" & ") == len(header) - 1 for line in body.splitlines())

@@ -1,5 +1,5 @@
 """``python -m dipe report``: render every table (I-VI and the f-sweep) from ``results/metrics/``
-into ``results/tables/``, and Fig. 3 from the DiPE run's snapshots into ``results/figures/``."""
+into ``results/tables/`` (Markdown, CSV, LaTeX), and Fig. 3 from the DiPE run's snapshots into ``results/figures/``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from typing import Any, Mapping
 from dipe.config import load_config, load_params, list_variants
 from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
 from dipe.report.paper import load_paper_numbers, unknown_variants
-from dipe.report.tables import write_tables
+from dipe.report.render import write_tables
+from dipe.report.tables import build_tables
 
 __all__ = ["add_arguments", "main", "variant_labels", "profile_note"]
 
@@ -49,8 +50,9 @@ def main(args: argparse.Namespace) -> int:
     if unknown:
         print(f"warning: paper rows map to variants not in {args.params}: {', '.join(unknown)} "
               "(their rows show —)")
-    paths = write_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
-                         notes=[profile_note(cfg.profile, cfg.data.synthetic)])
+    tables = build_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
+                          notes=[profile_note(cfg.profile, cfg.data.synthetic)])
+    paths = write_tables(cfg.results_dir, tables)
     for path in paths:
         print(f"wrote {path}")
     if not args.no_figures:

@@ -2,12 +2,9 @@
 
 Pure builders: :func:`build_table` takes one :class:`~dipe.report.paper.PaperTable` and the
 reproduced metrics of its variants (``dipe.report.results.MetricsFile`` or plain dicts) and gives
-a :class:`Table` (a list of :class:`TableRow`, no pandas); :func:`render_markdown` turns it into
-Markdown, each cell ``reproduced [95% interval] (paper value)``. A variant without metrics shows
-"—" and the table's notes name the missing files; nothing is ever filled in.
-
-The I/O wrappers :func:`build_tables` / :func:`write_tables` read ``results/metrics/`` and write
-``results/tables/table_<n>.md`` atomically.
+a :class:`Table` (a list of :class:`TableRow`, no pandas). A variant without metrics shows "—"
+and the table's notes name the missing files; nothing is ever filled in. :func:`build_tables`
+reads ``results/metrics/``. Rendering (Markdown, CSV, LaTeX) is :mod:`dipe.report.render`.
 """
 
 from __future__ import annotations
@@ -16,7 +13,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from dipe.io import atomic_write_text
 from dipe.report.paper import PaperNumbers, PaperRow, PaperTable, load_paper_numbers
 from dipe.report.results import (MetricsFile, load_protocol, metric_interval, metric_value,
                                  region_amount, region_percent)
@@ -26,25 +22,14 @@ __all__ = [
     "TableRow",
     "RegionInfo",
     "Table",
-    "METRIC_HEADERS",
+    "DASH",
     "build_table",
-    "render_markdown",
-    "table_filename",
-    "write_table",
     "build_tables",
-    "write_tables",
+    "protocol_notes",
 ]
 
 DASH = "—"
 
-METRIC_HEADERS: dict[str, str] = {
-    "abs_rel": "Abs Rel ↓", "sq_rel": "Sq Rel ↓", "rmse": "RMSE ↓", "rmse_log": "RMSE log ↓",
-    "a1": "δ<1.25 ↑", "a2": "δ<1.25² ↑", "a3": "δ<1.25³ ↑",
-    "silog": "SILog ↓", "irmse": "iRMSE ↓", "ate_mean": "ATE mean", "ate_std": "ATE std",
-}
-_BENCHMARK_HEADERS = {"sq_rel": "sqErrorRel ↓", "abs_rel": "absErrorRel ↓"}
-_COLUMN_HEADERS = {"train": "Train", "resolution": "Resolution", "frames": "# frames",
-                   "full_res": "F.r. m.s.", "weighted": "Wt. m.s.", "outlier": "Ol. m.", "f": "f"}
 _ROMAN_TO_NUMBER = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
 
 
@@ -228,136 +213,6 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
 
 
 # ------------------------------------------------------------------------------------------
-# Rendering
-# ------------------------------------------------------------------------------------------
-def _fmt(value: float | None, decimals: int) -> str:
-    return DASH if value is None else f"{value:.{decimals}f}"
-
-
-def _value_text(cell: Cell, decimals: int, show_paper: bool) -> str:
-    text = _fmt(cell.reproduced, decimals)
-    if cell.reproduced is not None and cell.interval is not None:
-        text += f" [{_fmt(cell.interval[0], decimals)}, {_fmt(cell.interval[1], decimals)}]"
-    if show_paper and cell.paper is not None:
-        text += f" (paper {_fmt(cell.paper, decimals)})"
-    return text
-
-
-def _paper_only_text(cell: Cell, decimals: int) -> str:
-    return DASH if cell.paper is None else f"(paper {_fmt(cell.paper, decimals)})"
-
-
-def _column_text(name: str, value: Any) -> str:
-    if isinstance(value, bool):
-        return "✓" if value else ""
-    if value is None:
-        return "-"
-    return str(value).replace("x", "×") if name == "resolution" else str(value)
-
-
-def _escape(text: str) -> str:
-    return text.replace("|", "\\|")
-
-
-def _header(table: Table, metric: str) -> str:
-    if table.protocol == "benchmark" and metric in _BENCHMARK_HEADERS:
-        return _BENCHMARK_HEADERS[metric]
-    return METRIC_HEADERS.get(metric, metric)
-
-
-def _reproduced_by(row: TableRow) -> str:
-    if row.variant is None:
-        return "not reproduced"
-    label = f"`{row.variant}`"
-    if row.variant_label and row.variant_label != row.variant:
-        label += f" {row.variant_label}"
-    return label + (" (no metrics)" if row.status == "missing" else "")
-
-
-def _odometry_cells(table: Table, row: TableRow) -> list[str]:
-    out = []
-    d = table.decimals
-    for seq in table.sequences:
-        mean, std = row.cells[f"{seq}/ate_mean"], row.cells[f"{seq}/ate_std"]
-        paper = ("" if mean.paper is None else
-                 f"paper {_fmt(mean.paper, d)} ± {_fmt(std.paper, d)}")
-        if row.variant is None:
-            out.append(f"({paper})" if paper else DASH)
-            continue
-        text = _fmt(mean.reproduced, d)
-        if mean.reproduced is not None:
-            text += f" ± {_fmt(std.reproduced, d)}"
-            if mean.interval is not None:
-                text += f" [{_fmt(mean.interval[0], d)}, {_fmt(mean.interval[1], d)}]"
-        out.append(text + (f" ({paper})" if paper else ""))
-    return out
-
-
-def _region_text(region: RegionInfo) -> str:
-    text = f"**{region.label}** (paper {region.paper_pixels_k:g}k, {region.paper_percent:.2f}%"
-    if region.pixels is not None:
-        percent = "" if region.percent is None else f", {region.percent:.2f}%"
-        text += f"; ours {region.pixels:,.0f} px{percent}"
-    return text + ")"
-
-
-def render_markdown(table: Table) -> str:
-    """The table as Markdown: a title, the table, and notes (cell format, missing metrics)."""
-    has_paper = any(c.paper is not None for r in table.rows for c in r.cells.values())
-    lines = [f"# {table.title}", ""]
-    head = (["Region"] if table.regions else []) + ["Method", "Reproduced by"]
-    head += [_COLUMN_HEADERS.get(c, c) for c in table.columns]
-    if table.sequences:
-        head += [f"Seq. {s} ATE (m)" for s in table.sequences]
-    else:
-        head += [_header(table, m) for m in table.metrics]
-    lines.append("| " + " | ".join(head) + " |")
-    lines.append("|" + "|".join("---" for _ in head) + "|")
-    region_info = {r.name: r for r in table.regions}
-    seen_regions: set[str] = set()
-    for row in table.rows:
-        cells: list[str] = []
-        if table.regions:
-            first = row.region not in seen_regions
-            seen_regions.add(row.region or "")
-            cells.append(_region_text(region_info[row.region]) if first and row.region in region_info else "")
-        label = row.label + (" †" if row.dagger else "")
-        label += " ‡" if row.note else ""
-        cells += [_escape(label), _escape(_reproduced_by(row))]
-        cells += [_escape(_column_text(c, row.columns.get(c))) for c in table.columns]
-        if table.sequences:
-            cells += _odometry_cells(table, row)
-        else:
-            for metric in table.metrics:
-                cell = row.cells[metric]
-                cells.append(_paper_only_text(cell, table.decimals) if row.variant is None
-                             else _value_text(cell, table.decimals, has_paper))
-        lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
-    cell_format = "reproduced [95% interval]" + (" (paper value)" if has_paper else "")
-    lines.append(f"Cells: {cell_format}; {DASH} where the reproduced value is not available. "
-                 f"Reproduced numbers: `results/metrics/{table.protocol}/<variant>.json`.")
-    for row in table.rows:
-        if row.note:
-            lines.append(f"\n‡ {row.label}: {row.note}.")
-    for note in table.notes:
-        lines.append(f"\n{note}")
-    if table.missing:
-        lines.append("\nMissing metrics (their rows show " + DASH + "):")
-        lines += [f"- `{m}`" for m in table.missing]
-    return "\n".join(lines) + "\n"
-
-
-def table_filename(table_id: str) -> str:
-    """``table_1.md`` ... ``table_6.md`` for Tables I-VI; ``table_<id>.md`` for the others."""
-    return f"table_{_ROMAN_TO_NUMBER.get(table_id, table_id)}.md"
-
-
-def write_table(table: Table, tables_dir: str | Path) -> Path:
-    return atomic_write_text(Path(tables_dir) / table_filename(table.id), render_markdown(table))
-
-
-# ------------------------------------------------------------------------------------------
 # I/O wrappers
 # ------------------------------------------------------------------------------------------
 def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
@@ -371,15 +226,25 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
     for table_id in ids:
         spec = paper.table(table_id)
         files = load_protocol(results_dir, spec.protocol, spec.variants())
-        tables.append(build_table(spec, files, labels, notes=notes))
+        extra = protocol_notes(spec.protocol, files.values())
+        tables.append(build_table(spec, files, labels, notes=(*notes, *extra)))
     return tables
 
 
-def write_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
-                 labels: Mapping[str, str] | None = None,
-                 table_ids: Iterable[str] | None = None,
-                 notes: Sequence[str] = ()) -> list[Path]:
-    """Build and write every table to ``<results_dir>/tables/table_<n>.md``."""
-    tables_dir = Path(results_dir) / "tables"
-    return [write_table(t, tables_dir)
-            for t in build_tables(results_dir, paper, labels, table_ids, notes)]
+def protocol_notes(protocol: str, files: Iterable[MetricsFile]) -> list[str]:
+    """What a reader must know about where our numbers come from, per protocol: Table II's
+    split (ours: ``val_selection_cropped``; the paper's: the server's withheld test set) and
+    Table VI's object classes (the Cityscapes labelIds the evaluation's JSON records)."""
+    if protocol == "benchmark":
+        return ["Ours: KITTI depth benchmark `val_selection_cropped` (its test ground truth is "
+                "withheld); the paper's: the benchmark server's test set."]
+    if protocol == "cityscapes":
+        ids = sorted({tuple(f.data["object_label_ids"]) for f in files
+                      if f.data is not None and isinstance(f.data.get("object_label_ids"), list)})
+        if not ids:
+            return ["Objects: the Cityscapes object labelIds are recorded in the metrics files "
+                    "(none available)."]
+        text = "; ".join(", ".join(str(i) for i in group) for group in ids)
+        return [f"Objects: Cityscapes labelIds {text} (as the evaluation JSON records); "
+                "background: every other pixel with ground truth."]
+    return []
