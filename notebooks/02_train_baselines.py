@@ -1,0 +1,94 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Stage 2 — DiPE and the reference methods (Tables I and II)
+#
+# DiPE and our re-implementations of the reference rows (Monodepth2-M, Monodepth2-S, a
+# DORN-style ordinal regression) are trained by the `train@<variant>` stages and evaluated on
+# the Eigen split (Table I) and on the KITTI depth benchmark split (Table II) by the
+# `eval_eigen@<variant>` / `eval_benchmark@<variant>` stages. This notebook shows their
+# validation curves, the two tables (ours beside the paper's), and Fig. 4-style depth maps.
+
+# %% tags=["parameters"]
+profile = "smoke"      # smoke | mini | paper
+results_dir = None     # None: a temporary folder (smoke runs write nothing into the repo)
+
+# %%
+import matplotlib
+
+matplotlib.use("Agg")
+from IPython.display import Image, Markdown, display
+
+from dipe.report import findings
+from dipe.report.curves import curves_figure, figure_png
+from dipe.report.stage import open_stage
+
+stage = open_stage(profile, results_dir)
+print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
+
+
+def show_curves(variants, metric="val/abs_rel"):
+    fig, absent = curves_figure(stage.runs(variants), metric)
+    if fig is not None:
+        display(Image(data=figure_png(fig)))
+    if absent:
+        print("no curve yet (not trained under this profile):", ", ".join(absent))
+
+
+def show_tables(ids):
+    tables = stage.tables(ids)
+    for table in tables:
+        display(Markdown(stage.markdown(table)))
+    return {t.id: t for t in tables}
+
+
+def show_grid(variants, filename, **kwargs):
+    path = stage.qualitative(variants, filename, **kwargs)
+    if path is None:
+        print(f"{filename} not drawn: a variant of {variants} has no checkpoint yet")
+    else:
+        display(Image(filename=str(path)))
+
+# %% [markdown]
+# ## Validation curves
+# Abs rel on the fixed validation subset, logged by the trainer (dvclive) at step 0 and after
+# every epoch; the checkpoint with the best value is evaluated.
+
+# %%
+show_curves(["dipe", "monodepth2_m", "monodepth2_s", "dorn", "benchmark_dipe",
+             "benchmark_monodepth2"])
+
+# %% [markdown]
+# ## Tables I and II
+
+# %%
+tables = show_tables(["I", "II"])
+
+# %% [markdown]
+# ## What the numbers show
+# Computed from the tables above (lower abs rel is better).
+
+# %%
+for sentence in [
+    findings.compare_rows(tables["I"], "dipe", "monodepth2_m"),
+    findings.compare_rows(tables["I"], "dipe", "monodepth2_s"),
+    findings.best_row(tables["I"]),
+    findings.compare_rows(tables["II"], "benchmark_dipe", "benchmark_monodepth2", "silog", decimals=2),
+]:
+    print(sentence)
+
+# %% [markdown]
+# ## Qualitative results (as the paper's Fig. 4)
+# The first Eigen test images: input, ground truth (velodyne, spread for visibility), and the
+# depth of Baseline II, Monodepth2-M and DiPE as normalised disparity.
+
+# %%
+show_grid(["baseline2", "monodepth2_m", "dipe"], "fig4_qualitative_eigen.png")

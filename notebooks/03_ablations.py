@@ -1,0 +1,102 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Stage 3 — ablations (Table III), the f-sweep and Fig. 3
+#
+# Table III (a) adds weighted multi-scale and outlier masking to Baseline I, (b) to Baseline II;
+# the f-sweep varies DiPE's scale factor f (w_r = f^r). Fig. 3 is the photometric-error
+# distribution of one validation sample before training, early and at the end, with the outlier
+# bounds mu - sigma and mu + 0.5 sigma.
+
+# %% tags=["parameters"]
+profile = "smoke"      # smoke | mini | paper
+results_dir = None     # None: a temporary folder (smoke runs write nothing into the repo)
+
+# %%
+import matplotlib
+
+matplotlib.use("Agg")
+from IPython.display import Image, Markdown, display
+
+from dipe.report import findings
+from dipe.report.curves import curves_figure, figure_png
+from dipe.report.stage import open_stage
+
+stage = open_stage(profile, results_dir)
+print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
+
+
+def show_curves(variants, metric="val/abs_rel"):
+    fig, absent = curves_figure(stage.runs(variants), metric)
+    if fig is not None:
+        display(Image(data=figure_png(fig)))
+    if absent:
+        print("no curve yet (not trained under this profile):", ", ".join(absent))
+
+
+def show_tables(ids):
+    tables = stage.tables(ids)
+    for table in tables:
+        display(Markdown(stage.markdown(table)))
+    return {t.id: t for t in tables}
+
+
+def show_grid(variants, filename, **kwargs):
+    path = stage.qualitative(variants, filename, **kwargs)
+    if path is None:
+        print(f"{filename} not drawn: a variant of {variants} has no checkpoint yet")
+    else:
+        display(Image(filename=str(path)))
+
+# %% [markdown]
+# ## Validation curves
+
+# %%
+show_curves(["baseline1", "baseline1_outlier", "baseline1_weighted", "baseline1_dipe"])
+show_curves(["baseline2", "baseline2_fullres", "baseline2_fullres_outlier", "baseline2_outlier",
+             "baseline2_weighted", "dipe"])
+show_curves(["dipe_f1000", "dipe_f0500", "dipe", "dipe_f0125"])
+
+# %% [markdown]
+# ## Table III and the f-sweep
+
+# %%
+tables = show_tables(["III", "f_sweep"])
+
+# %% [markdown]
+# ## What the numbers show
+
+# %%
+for sentence in [
+    findings.compare_rows(tables["III"], "baseline1_dipe", "baseline1"),
+    findings.compare_rows(tables["III"], "dipe", "baseline2"),
+    findings.compare_rows(tables["III"], "dipe", "baseline2_weighted"),
+    findings.compare_rows(tables["III"], "dipe", "baseline2_outlier"),
+    findings.compare_rows(tables["III"], "dipe", "baseline2_fullres_outlier"),
+    findings.best_row(tables["f_sweep"]),
+]:
+    print(sentence)
+
+# %% [markdown]
+# ## Fig. 3 — the photometric-error distribution during training
+
+# %%
+from dipe.report.figures import load_snapshots, save_fig3
+
+snapshots = load_snapshots(stage.run_dir("dipe"))
+if snapshots:
+    path = save_fig3(snapshots, stage.results)
+    display(Image(filename=str(path)))
+    for snap in snapshots:
+        print(f"{snap.label}: mu {snap.mu:.4f}, sigma {snap.sigma:.4f}, "
+              f"kept between {snap.bounds[0]:.4f} and {snap.bounds[1]:.4f}")
+else:
+    print("no snapshots yet: train dipe under this profile first")
