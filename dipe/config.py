@@ -16,7 +16,9 @@
 ``pipeline``
     what ``dvc repro`` runs beyond training every variant: ``evaluate`` maps each evaluation
     protocol to the variants evaluated under it (read by ``dvc.yaml``'s ``eval_<protocol>``
-    stages; checked by :func:`pipeline_evaluations`).
+    stages; checked by :func:`pipeline_evaluations`); ``replicates`` maps a variant to the
+    variants that repeat it with other seeds (the tables show mean ± std over them; checked by
+    :func:`pipeline_replicates`).
 
 Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← command-line overrides
 (``key.sub=value``). Every key is validated against the dataclasses below; an unknown key names
@@ -54,6 +56,7 @@ __all__ = [
     "DATASETS",
     "load_params",
     "pipeline_evaluations",
+    "pipeline_replicates",
     "PIPELINE_PROTOCOLS",
     "resolve",
     "load_config",
@@ -484,6 +487,7 @@ def load_params(path: str | Path = "params.yaml") -> dict:
             raise ConfigError(f"unknown key {key!r} at the top level of {path}" + _suggest(key, _TOP_KEYS))
     try:
         pipeline_evaluations(params)
+        pipeline_replicates(params)
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from None
     return params
@@ -512,8 +516,9 @@ def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
     if not isinstance(block, Mapping):
         raise ConfigError("pipeline: expected a mapping with the key 'evaluate'")
     for key in block:
-        if key != "evaluate":
-            raise ConfigError(f"unknown key {key!r} in pipeline" + _suggest(key, ("evaluate",)))
+        if key not in ("evaluate", "replicates"):
+            raise ConfigError(f"unknown key {key!r} in pipeline"
+                              + _suggest(key, ("evaluate", "replicates")))
     evaluate = block.get("evaluate") or {}
     if not isinstance(evaluate, Mapping):
         raise ConfigError("pipeline.evaluate: expected a mapping protocol -> list of variants")
@@ -535,6 +540,34 @@ def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
             raise ConfigError(f"pipeline.evaluate.{protocol}: variant(s) listed twice: "
                               + ", ".join(repeated))
         out[str(protocol)] = list(names)
+    return out
+
+
+def pipeline_replicates(params: Mapping[str, Any]) -> dict[str, list[str]]:
+    """``pipeline.replicates``: variant -> the variants that repeat it with other seeds (each
+    a variant of its own, e.g. ``dipe_seed1: {label: DiPE, train: {seed: 1}}``). Every name
+    must be a variant; a replicate may not be a base or repeat. Errors name key and value."""
+    block = (params.get("pipeline") or {}).get("replicates") or {}
+    if not isinstance(block, Mapping):
+        raise ConfigError("pipeline.replicates: expected a mapping variant -> list of variants")
+    known = list_variants(params)
+    seen: set[str] = set()
+    out: dict[str, list[str]] = {}
+    for base, names in block.items():
+        if base not in known:
+            raise ConfigError(f"pipeline.replicates: unknown variant {base!r}" + _suggest(str(base), known))
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ConfigError(f"pipeline.replicates.{base}: expected a list of variant names, "
+                              f"got {names!r}")
+        for name in names:
+            if name not in known:
+                raise ConfigError(f"pipeline.replicates.{base}: unknown variant {name!r}"
+                                  + _suggest(name, known))
+            if name in seen or name in block or name == base:
+                raise ConfigError(f"pipeline.replicates.{base}: {name!r} is already a base or "
+                                  "a replicate")
+            seen.add(name)
+        out[str(base)] = list(names)
     return out
 
 

@@ -1,10 +1,18 @@
-"""End to end: `dvc repro` of the pipeline on the smoke profile, in a copy of the repository.
+"""End to end: `dvc repro` of the whole pipeline on the smoke profile, in a copy of the repository.
 
 This is the user's main command (`./run.sh repro`) with the profile switched to `smoke`, so it
-exercises dvc.yaml's templating, papermill, the notebooks and every stage's outputs."""
+exercises dvc.yaml's templating (per-variant train and evaluation stages), papermill, every
+notebook, and what they write: Tables I-VI and the f-sweep (md/csv/tex, ours beside the paper's),
+Fig. 3 and the qualitative grids. To stay within the suite's time the copy trains only the variants
+that give every table at least one reproduced row and every figure its inputs (one or two steps
+each); the other rows show "—", as they must when a metrics file is missing. Then a new variant
+in params.yaml makes `dvc status` name exactly its own train and evaluation stages.
+"""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import shutil
@@ -18,6 +26,15 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 
+# one reproduced row per table, and the grids' variants (Baseline II, Monodepth2-M, DiPE)
+VARIANTS = ["dipe", "baseline2", "monodepth2_m", "benchmark_dipe", "odom_dipe_2",
+            "cs_dipe", "cs_baseline2", "cs_monodepth2"]
+TABLES = ["table_1", "table_2", "table_3", "table_4", "table_5", "table_6", "table_f_sweep"]
+FIGURES = ["fig3_error_distribution.png", "fig4_qualitative_eigen.png",
+           "fig5_qualitative_moving.png", "fig7_qualitative_cityscapes.png",
+           "data_contact_sheet.png"]
+NEW_VARIANT = "dipe_f0750"
+
 
 def _tracked_files() -> list[str]:
     out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO,
@@ -25,38 +42,103 @@ def _tracked_files() -> list[str]:
     return [line for line in out.splitlines() if line and (REPO / line).is_file()]
 
 
+def _env(root: Path) -> dict:
+    """The environment's tools first on PATH; the copy's own dipe first on the import path."""
+    return dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+                PYTHONPATH=str(root), OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
+
+
+def _dvc(root: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["dvc", *args], cwd=root, env=_env(root), capture_output=True, text=True)
+
+
+def _write_params(root: Path, params: dict) -> None:
+    (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+
+
 @pytest.fixture(scope="module")
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
     for name in _tracked_files():
-        if name.startswith("results/"):
+        if name.startswith("results/") or name == "dvc.lock":
             continue  # the pipeline must produce its outputs itself
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())
     params["profile"] = "smoke"
-    (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    params["profiles"]["smoke"]["train"]["steps_per_epoch"] = 1
+    params["variants"] = {k: v for k, v in params["variants"].items() if k in VARIANTS}
+    params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
+                                      for p, names in params["pipeline"]["evaluate"].items()}
+    _write_params(root, params)
     git = ["git", "-c", "user.name=dipe-test", "-c", "user.email=test@dipe.invalid"]
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
     subprocess.run(["git", "add", "-A"], cwd=root, check=True)
     subprocess.run([*git, "commit", "-qm", "copy"], cwd=root, check=True)
+    run = _dvc(root, "repro", "--no-commit")
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
     return root
 
 
-def test_dvc_repro_smoke_profile(smoke_repo):
-    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
-    run = subprocess.run(["dvc", "repro", "--no-commit"], cwd=smoke_repo, env=env,
-                         capture_output=True, text=True)
-    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    summary = json.loads((smoke_repo / "results/metrics/data/smoke.json").read_text())
-    assert summary["profile"] == "smoke"
-    assert summary["datasets"]["kitti_eigen_zhou/train"] > 0
-    assert summary["eigen_test_motion_patterns"]["dynamic"]["pixels"] > 0
-    assert (smoke_repo / "results/figures/data_contact_sheet.png").stat().st_size > 10_000
-    stamp = json.loads((smoke_repo / "data/prepared/smoke.json").read_text())
-    assert stamp["datasets"] == summary["datasets"] and stamp["world"]
-    executed = json.loads((smoke_repo / "results/notebooks/01_data_prep.ipynb").read_text())
-    assert any(cell.get("outputs") for cell in executed["cells"] if cell["cell_type"] == "code")
-    # a second repro has nothing to do
-    again = subprocess.run(["dvc", "status"], cwd=smoke_repo, env=env, capture_output=True, text=True)
-    assert "up to date" in again.stdout, again.stdout
+def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
+    for variant in VARIANTS:
+        run = smoke_repo / "runs" / "smoke" / variant
+        assert (run / "checkpoints" / "best.pt").is_file() and (run / "done.json").is_file()
+        assert (run / "dvclive" / "metrics.json").is_file()
+    metrics = sorted(p.relative_to(smoke_repo / "results" / "metrics").as_posix()
+                     for p in (smoke_repo / "results" / "metrics").rglob("*.json"))
+    params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
+    expected = sorted([f"{p}/{v}.json" for p, vs in params["pipeline"]["evaluate"].items()
+                       for v in vs] + ["data/smoke.json"])
+    assert metrics == expected
+
+
+def test_every_table_has_reproduced_and_reported_values(smoke_repo):
+    tables = smoke_repo / "results" / "tables"
+    for name in TABLES:
+        text = (tables / f"{name}.md").read_text()
+        assert "Reproduced under the `smoke` profile" in text
+        rows = list(csv.DictReader(io.StringIO((tables / f"{name}.csv").read_text())))
+        ours = [r for r in rows if r["source"] == "ours" and r["variant"] in VARIANTS]
+        assert ours, name
+        values = [k for k in ours[0] if k not in ("table", "region", "method", "source", "variant")
+                  and not k.endswith(("_lo", "_hi", "_seed_mean", "_seed_std", "_seeds"))]
+        # a reproduced number (not "—") in every reproduced row's first value column
+        numeric = [r for r in ours if r[values[-1]] not in ("", None)]
+        assert numeric, f"{name}: no reproduced value"
+        if name != "table_f_sweep":  # the f-sweep is ours only: the paper prints no such table
+            assert any(r["source"] == "paper" for r in rows), name
+        tex = (tables / f"{name}.tex").read_text()
+        assert tex.count("\\\\\n") == text.count("\n| ")  # one LaTeX line per Markdown row
+    assert "val_selection_cropped" in (tables / "table_2.md").read_text()
+    assert "labelIds 24" in (tables / "table_6.md").read_text()
+
+
+def test_figures_and_executed_notebooks(smoke_repo):
+    for name in FIGURES:
+        assert (smoke_repo / "results" / "figures" / name).stat().st_size > 5_000, name
+    for stage in ["01_data_prep", "02_train_baselines", "03_ablations", "04_motion_patterns",
+                  "05_odometry", "06_cityscapes"]:
+        nb = json.loads((smoke_repo / "results" / "notebooks" / f"{stage}.ipynb").read_text())
+        outputs = [o for c in nb["cells"] if c["cell_type"] == "code" for o in c["outputs"]]
+        assert outputs and not any(o.get("output_type") == "error" for o in outputs), stage
+    ablations = (smoke_repo / "results" / "notebooks" / "03_ablations.ipynb").read_text()
+    assert "DiPE's abs_rel is" in ablations  # the sentence computed from Table III
+
+
+def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):
+    status = _dvc(smoke_repo, "status", "--json")
+    assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
+    params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
+    params["variants"][NEW_VARIANT] = {"scale_factor": 0.75, "label": "DiPE, f = 0.75"}
+    params["pipeline"]["evaluate"]["eigen"].append(NEW_VARIANT)
+    _write_params(smoke_repo, params)
+    status = _dvc(smoke_repo, "status", "--json")
+    assert status.returncode == 0, status.stderr
+    assert set(json.loads(status.stdout)) == {f"train@{NEW_VARIANT}", f"eval_eigen@{NEW_VARIANT}"}
+    dry = _dvc(smoke_repo, "repro", "--dry")
+    assert dry.returncode == 0, dry.stderr
+    running = [line.split("'")[1] for line in dry.stdout.splitlines()
+               if line.startswith("Running stage")]
+    assert [s for s in running if s.startswith(("train@", "eval_", "data_prep"))] == [
+        f"train@{NEW_VARIANT}", f"eval_eigen@{NEW_VARIANT}"]

@@ -341,3 +341,70 @@ def test_latex_has_one_line_per_grid_row_and_escapes(paper):
     assert re.search(r"(?<!\\)[_%#]", tex) is None  # every special character escaped
     assert tex.startswith("\\begin{table}") and tex.rstrip().endswith("\\end{table}")
     assert all(line.count(" & ") == len(header) - 1 for line in body.splitlines())
+
+
+def test_seed_statistics_by_hand():
+    from dipe.report.tables import seed_statistics
+
+    mean, std, n = seed_statistics([0.1, None, 0.2, 0.3])
+    assert (mean, n) == (pytest.approx(0.2), 3)
+    assert std == pytest.approx(0.1)  # sqrt(((-.1)^2 + 0 + .1^2) / (3 - 1))
+    assert seed_statistics([0.1, None]) == (None, None, 1)
+
+
+def test_replicates_give_mean_and_std_next_to_the_interval(paper):
+    runs = {"dipe": eigen_json("dipe", seed=0), "dipe_s1": eigen_json("dipe", seed=1),
+            "dipe_s2": eigen_json("dipe", seed=2)}
+    values = [r["metrics"]["abs_rel"] for r in runs.values()]
+    table = build_table(paper.table("I"), runs, replicates={"dipe": ["dipe_s1", "dipe_s2"]})
+    cell = table.row(variant="dipe").cells["abs_rel"]
+    assert cell.reproduced == pytest.approx(values[0])  # the base run's own value stays
+    assert cell.seed_mean == pytest.approx(np.mean(values))
+    assert cell.seed_std == pytest.approx(np.std(values, ddof=1)) and cell.seed_count == 3
+    text = render_markdown(table)
+    assert f"; {np.mean(values):.3f} ± {np.std(values, ddof=1):.3f} over 3 seeds" in text
+    rows = render_csv(table).splitlines()
+    assert "abs_rel_seed_mean" in rows[0]
+    # a replicate without metrics is named, and the statistics use the runs that have them
+    partial = build_table(paper.table("I"), {"dipe": runs["dipe"], "dipe_s1": runs["dipe_s1"]},
+                          replicates={"dipe": ["dipe_s1", "dipe_s2"]})
+    assert partial.row(variant="dipe").cells["abs_rel"].seed_count == 2
+    assert any("dipe_s2.json (missing)" in m for m in partial.missing)
+
+
+def test_findings_are_computed_from_the_table(paper):
+    from dipe.report.findings import best_row, compare_rows
+
+    a, b = eigen_json("dipe", seed=0), eigen_json("monodepth2_m", seed=3)
+    table = build_table(paper.table("I"), {"dipe": a, "monodepth2_m": b},
+                        {"dipe": "DiPE", "monodepth2_m": "Monodepth2-M (ours)"})
+    va, vb = a["metrics"]["abs_rel"], b["metrics"]["abs_rel"]
+    text = compare_rows(table, "dipe", "monodepth2_m")
+    assert text.startswith(f"DiPE's abs_rel is {va:.3f} vs {vb:.3f} for Monodepth2-M (ours)")
+    winner = "DiPE" if va < vb else "Monodepth2-M (ours)"
+    assert f"{winner} is better by {abs(va - vb):.3f}" in text
+    assert "No seed spread for DiPE, Monodepth2-M (ours)" in text
+    a1 = compare_rows(table, "dipe", "monodepth2_m", "a1")  # higher is better
+    winner = "DiPE" if a["metrics"]["a1"] > b["metrics"]["a1"] else "Monodepth2-M (ours)"
+    assert f"{winner} is better" in a1 and "higher is better" in a1
+    assert "no metrics for dorn" in compare_rows(table, "dipe", "dorn")
+    best = "dipe" if va < vb else "monodepth2_m"
+    assert f"(`{best}`)" in best_row(table) and "of 2 reproduced rows" in best_row(table)
+
+
+def test_findings_compare_the_seed_spread(paper):
+    from dipe.report.findings import compare_rows
+
+    runs = {f"{v}{s}": eigen_json(v, seed=i)
+            for i, (v, s) in enumerate([(v, s) for v in ("dipe", "baseline2") for s in ("", "_s1")])}
+    table = build_table(paper.table("III"), runs,
+                        replicates={"dipe": ["dipe_s1"], "baseline2": ["baseline2_s1"]})
+    mean_a = np.mean([runs["dipe"]["metrics"]["abs_rel"], runs["dipe_s1"]["metrics"]["abs_rel"]])
+    mean_b = np.mean([runs["baseline2"]["metrics"]["abs_rel"],
+                      runs["baseline2_s1"]["metrics"]["abs_rel"]])
+    std = max(np.std([runs["dipe"]["metrics"]["abs_rel"], runs["dipe_s1"]["metrics"]["abs_rel"]], ddof=1),
+              np.std([runs["baseline2"]["metrics"]["abs_rel"],
+                      runs["baseline2_s1"]["metrics"]["abs_rel"]], ddof=1))
+    text = compare_rows(table, "dipe", "baseline2")
+    verdict = "exceeds" if abs(mean_a - mean_b) > std else "does not exceed"
+    assert f"the difference of the means, {abs(mean_a - mean_b):.3f}, {verdict}" in text

@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Mapping
 
-from dipe.config import load_config, load_params, list_variants
+from dipe.config import list_variants, load_config, load_params, pipeline_replicates
 from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
 from dipe.report.paper import load_paper_numbers, unknown_variants
 from dipe.report.render import write_tables
@@ -51,7 +51,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"warning: paper rows map to variants not in {args.params}: {', '.join(unknown)} "
               "(their rows show —)")
     tables = build_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
-                          notes=[profile_note(cfg.profile, cfg.data.synthetic)])
+                          notes=[profile_note(cfg.profile, cfg.data.synthetic)],
+                          replicates=pipeline_replicates(params))
     paths = write_tables(cfg.results_dir, tables)
     for path in paths:
         print(f"wrote {path}")

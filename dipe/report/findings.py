@@ -40,7 +40,22 @@ def compare_rows(table: Table, variant: str, other: str, key: str = "abs_rel",
         overlap = (f"; {name_b}'s value lies {'inside' if inside else 'outside'} "
                    f"{name_a}'s 95 % interval ({interval[0]:.{decimals}f}–{interval[1]:.{decimals}f})")
     return (f"{name_a}'s {key}{where} is {a:.{decimals}f} vs {b:.{decimals}f} for {name_b} "
-            f"({'lower' if lower else 'higher'} is better): {verdict}{overlap}.")
+            f"({'lower' if lower else 'higher'} is better): {verdict}{overlap}."
+            + _seed_sentence(row_a.cells[key], row_b.cells[key], name_a, name_b, decimals))
+
+
+def _seed_sentence(cell_a, cell_b, name_a: str, name_b: str, decimals: int) -> str:
+    """Whether the difference of the seed means exceeds the larger seed std (both need seeds)."""
+    if cell_a.seed_mean is None or cell_b.seed_mean is None:
+        missing = [n for n, c in ((name_a, cell_a), (name_b, cell_b)) if c.seed_mean is None]
+        return f" (No seed spread for {', '.join(missing)}: one run each.)"
+    diff = abs(cell_a.seed_mean - cell_b.seed_mean)
+    spread = max(cell_a.seed_std, cell_b.seed_std)
+    return (f" Over seeds: {cell_a.seed_mean:.{decimals}f} ± {cell_a.seed_std:.{decimals}f} "
+            f"({cell_a.seed_count} runs) vs {cell_b.seed_mean:.{decimals}f} ± "
+            f"{cell_b.seed_std:.{decimals}f} ({cell_b.seed_count} runs); the difference of the "
+            f"means, {diff:.{decimals}f}, {'exceeds' if diff > spread else 'does not exceed'} "
+            f"the larger seed std ({spread:.{decimals}f}).")
 
 
 def best_row(table: Table, key: str = "abs_rel", region: str | None = None,

@@ -8,9 +8,12 @@ paper's, so that ours-vs-paper reads down a column::
     |             | paper                  | 0.112               |
     | Eigen et al.| paper (reported only)  | 0.203               |
 
-Ours is ``value (95 % interval)``; Table V's is ``mean ± std (interval of the mean)``. A
-missing value is "—". The CSV keeps full precision and one column per bound (``<metric>_lo``,
-``<metric>_hi``) for programs; Markdown and LaTeX round to the paper's decimals.
+Ours is ``value (95 % interval)``, followed by ``; mean ± std over N seeds`` where the variant
+has seed replicates (params.yaml ``pipeline.replicates``); Table V's is ``mean ± std (interval of
+the mean)`` over snippets. A missing value is "—". The CSV keeps full precision and one column
+per bound (``<metric>_lo``, ``<metric>_hi``) and per seed statistic (``<metric>_seed_mean``,
+``<metric>_seed_std``, ``<metric>_seeds``) for programs; Markdown and LaTeX round to the paper's
+decimals.
 """
 
 from __future__ import annotations
@@ -54,11 +57,18 @@ def _fmt(value: float | None, decimals: int) -> str:
     return DASH if value is None else f"{value:.{decimals}f}"
 
 
+def _seed_text(cell: Cell, decimals: int) -> str:
+    if cell.seed_mean is None:
+        return ""
+    return (f"; {_fmt(cell.seed_mean, decimals)} ± {_fmt(cell.seed_std, decimals)} "
+            f"over {cell.seed_count} seeds")
+
+
 def _ours_text(cell: Cell, decimals: int) -> str:
     text = _fmt(cell.reproduced, decimals)
     if cell.reproduced is not None and cell.interval is not None:
         text += f" ({_fmt(cell.interval[0], decimals)}–{_fmt(cell.interval[1], decimals)})"
-    return text
+    return text + _seed_text(cell, decimals)
 
 
 def _column_text(name: str, value: Any) -> str:
@@ -148,8 +158,12 @@ def table_grid(table: Table) -> tuple[list[str], list[list[str]]]:
 
 
 def _notes(table: Table) -> list[str]:
-    lines = [f"Our rows: value (95 % bootstrap interval over test images); {DASH} where not "
-             f"available. Our numbers: `results/metrics/{table.protocol}/<variant>.json`."]
+    seeds = any(c.seed_mean is not None for r in table.rows for c in r.cells.values())
+    lines = [f"Our rows: value (95 % bootstrap interval over test images)"
+             + ("; mean ± std over the seeds where a variant was trained with several" if seeds
+                else "")
+             + f"; {DASH} where not available. "
+             f"Our numbers: `results/metrics/{table.protocol}/<variant>.json`."]
     lines += [f"‡ {row.label}: {row.note}." for row in table.rows if row.note]
     lines += list(table.notes)
     if table.missing:
@@ -185,7 +199,8 @@ def render_csv(table: Table) -> str:
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["table", "region", "method", "source", "variant", *table.columns]
-                    + [f"{k}{suffix}" for k in keys for suffix in ("", "_lo", "_hi")])
+                    + [f"{k}{suffix}" for k in keys
+                       for suffix in ("", "_lo", "_hi", "_seed_mean", "_seed_std", "_seeds")])
 
     def num(value: float | None) -> str:
         return "" if value is None else repr(float(value))
@@ -199,12 +214,13 @@ def render_csv(table: Table) -> str:
             for k in keys:
                 cell = row.cells[k]
                 lo, hi = cell.interval if cell.interval is not None else (None, None)
-                values += [num(cell.reproduced), num(lo), num(hi)]
+                values += [num(cell.reproduced), num(lo), num(hi), num(cell.seed_mean),
+                           num(cell.seed_std), str(cell.seed_count) if cell.seed_count else ""]
             writer.writerow(base + ["ours", row.variant] + columns + values)
         if _has_paper_values(table, row):
             values = []
             for k in keys:
-                values += [num(row.cells[k].paper), "", ""]
+                values += [num(row.cells[k].paper), "", "", "", "", ""]
             writer.writerow(base + ["paper", row.variant or ""] + columns + values)
     return out.getvalue()
 

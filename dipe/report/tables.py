@@ -26,6 +26,7 @@ __all__ = [
     "build_table",
     "build_tables",
     "protocol_notes",
+    "seed_statistics",
 ]
 
 DASH = "—"
@@ -35,11 +36,27 @@ _ROMAN_TO_NUMBER = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
 
 @dataclass(frozen=True)
 class Cell:
-    """One value: ``reproduced`` (None: not available), its ``interval`` and the ``paper``'s."""
+    """One value: ``reproduced`` (None: not available), its ``interval`` and the ``paper``'s;
+    where the variant has seed replicates, ``seed_mean`` and ``seed_std`` (sample std, ddof 1)
+    over the ``seed_count`` runs (the variant's own included) that have the value."""
 
     reproduced: float | None = None
     interval: tuple[float, float] | None = None
     paper: float | None = None
+    seed_mean: float | None = None
+    seed_std: float | None = None
+    seed_count: int = 0
+
+
+def seed_statistics(values: Sequence[float | None]) -> tuple[float | None, float | None, int]:
+    """(mean, sample std, count) of the values present; (None, None, n) below two values."""
+    present = [float(v) for v in values if v is not None]
+    n = len(present)
+    if n < 2:
+        return None, None, n
+    mean = sum(present) / n
+    std = (sum((v - mean) ** 2 for v in present) / (n - 1)) ** 0.5
+    return mean, std, n
 
 
 @dataclass(frozen=True)
@@ -131,15 +148,21 @@ def _paper_rows(table: PaperTable) -> list[list[PaperRow]]:
 
 def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
-                notes: Sequence[str] = ()) -> Table:
+                notes: Sequence[str] = (),
+                replicates: Mapping[str, Sequence[str]] | None = None) -> Table:
     """Build one table from the paper's rows and the reproduced metrics.
 
     ``metrics``: variant -> MetricsFile | parsed JSON dict | None (a variant absent from the
     mapping counts as missing). ``labels``: variant -> params.yaml label (the honest name of our
     re-implementation). ``include_paper_only``: keep the rows of other methods (paper values only).
+    ``replicates``: variant -> the variants repeating it with other seeds (their metrics in
+    ``metrics`` too); their cells get the mean ± std over seeds.
     """
     labels = labels or {}
+    replicates = replicates or {}
     files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
+    repeat_files = {v: [_as_metrics_file(r, table.protocol, metrics.get(r)) for r in reps]
+                    for v, reps in replicates.items() if v in files}
     rows: list[TableRow] = []
     for printed in _paper_rows(table):
         first = printed[0]
@@ -154,9 +177,14 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
             if data is None:
                 cells[key] = Cell(paper=paper)
             else:
+                value = metric_value(data, metric, first.region, sequence)
+                seeds = [value] + [metric_value(f.data, metric, first.region, sequence)
+                                   for f in repeat_files.get(variant, [])]
+                mean, std, count = seed_statistics(seeds)
                 cells[key] = Cell(
-                    reproduced=metric_value(data, metric, first.region, sequence),
-                    interval=metric_interval(data, metric, first.region, sequence), paper=paper)
+                    reproduced=value,
+                    interval=metric_interval(data, metric, first.region, sequence), paper=paper,
+                    seed_mean=mean, seed_std=std, seed_count=count if mean is not None else 0)
         if variant is None:
             status = "paper only"
         elif data is None or all(c.reproduced is None for c in cells.values()):
@@ -181,7 +209,8 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
         regions.append(RegionInfo(region.name, region.label, region.pixels_k, region.percent,
                                   pixels, percent))
 
-    missing = []
+    missing = [f"{f.path} ({f.problem})" for reps in repeat_files.values() for f in reps
+               if f.data is None]
     for variant, file in files.items():
         if file.data is None:
             missing.append(f"{file.path} ({file.problem})")
@@ -218,16 +247,23 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
 def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  labels: Mapping[str, str] | None = None,
                  table_ids: Iterable[str] | None = None,
-                 notes: Sequence[str] = ()) -> list[Table]:
-    """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``."""
+                 notes: Sequence[str] = (),
+                 replicates: Mapping[str, Sequence[str]] | None = None) -> list[Table]:
+    """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
+    as in :func:`build_table` (params.yaml's ``pipeline.replicates``)."""
+    replicates = replicates or {}
     paper = paper or load_paper_numbers()
     ids = list(table_ids) if table_ids is not None else list(paper.tables)
     tables = []
     for table_id in ids:
         spec = paper.table(table_id)
-        files = load_protocol(results_dir, spec.protocol, spec.variants())
-        extra = protocol_notes(spec.protocol, files.values())
-        tables.append(build_table(spec, files, labels, notes=(*notes, *extra)))
+        own = spec.variants()
+        repeats = {v: list(replicates[v]) for v in own if v in replicates}
+        files = load_protocol(results_dir, spec.protocol,
+                              own + [r for reps in repeats.values() for r in reps])
+        extra = protocol_notes(spec.protocol, [files[v] for v in own])
+        tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
+                                  replicates=repeats))
     return tables
 
 

@@ -1,0 +1,117 @@
+"""The pipeline's keys in params.yaml and dvc.yaml: every table's variants are evaluated under
+its protocol, each stage names only the parameters it reads, bad entries are clear errors."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dipe.config import (PIPELINE_PROTOCOLS, ConfigError, load_params, pipeline_evaluations,
+                         pipeline_replicates)
+from dipe.report.paper import load_paper_numbers
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params(REPO / "params.yaml")
+
+
+@pytest.fixture(scope="module")
+def dvc_stages():
+    return yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+
+
+def test_protocols_are_the_evaluators():
+    from dipe.evaluate.run import PROTOCOLS
+
+    assert set(PIPELINE_PROTOCOLS) == set(PROTOCOLS)
+
+
+def test_every_paper_row_we_reproduce_is_evaluated_under_its_tables_protocol(params):
+    evaluations = pipeline_evaluations(params)
+    for table in load_paper_numbers().tables.values():
+        missing = set(table.variants()) - set(evaluations.get(table.protocol, []))
+        assert not missing, f"table {table.id}: {sorted(missing)} not in pipeline.evaluate.{table.protocol}"
+
+
+def test_every_replicate_is_evaluated_wherever_its_base_is(params):
+    evaluations = pipeline_evaluations(params)
+    for base, reps in pipeline_replicates(params).items():
+        for protocol, names in evaluations.items():
+            if base in names:
+                assert set(reps) <= set(names), (base, protocol)
+
+
+def test_one_eval_stage_per_protocol_reading_its_list(dvc_stages):
+    for protocol in PIPELINE_PROTOCOLS:
+        stage = dvc_stages[f"eval_{protocol}"]
+        assert stage["foreach"] == f"${{pipeline.evaluate.{protocol}}}"
+        body = stage["do"]
+        assert f"--protocol {protocol}" in body["cmd"] and "--variant ${item}" in body["cmd"]
+        assert "runs/${profile}/${item}/checkpoints" in body["deps"]
+        assert "variants.${item}" in body["params"] and "variants" not in body["params"]
+        assert list(body["metrics"][0]) == [f"results/metrics/{protocol}/${{item}}.json"]
+
+
+def test_train_stage_is_per_variant_and_reads_only_its_keys(dvc_stages):
+    train = dvc_stages["train"]
+    assert train["foreach"] == "${variants}"
+    body = train["do"]
+    assert body["cmd"].startswith("python -m dipe train --variant ${key}")
+    assert set(body["params"]) == {"profile", "method", "variants.${key}",
+                                   "profiles.${profile}.train", "profiles.${profile}.data"}
+    for out in body["outs"] + body["metrics"] + body["plots"]:
+        (path, opts), = out.items()
+        assert path.startswith("runs/${profile}/${key}/")
+        assert opts["cache"] is False and opts["persist"] is True
+
+
+def test_notebook_stages_depend_on_the_metrics_they_read(dvc_stages):
+    reads = {"train_baselines": {"eigen", "benchmark"}, "ablations": {"eigen"},
+             "motion_patterns": {"regions"}, "odometry": {"odometry"},
+             "cityscapes": {"cityscapes"}}
+    paper = load_paper_numbers()
+    written = {"train_baselines": ["I", "II"], "ablations": ["III", "f_sweep"],
+               "motion_patterns": ["IV"], "odometry": ["V"], "cityscapes": ["VI"]}
+    for name, protocols in reads.items():
+        deps = dvc_stages[name]["deps"]
+        assert {d.split("/")[-1] for d in deps if d.startswith("results/metrics/")} == protocols
+        assert {paper.table(t).protocol for t in written[name]} == protocols
+        outs = [next(iter(o)) for o in dvc_stages[name]["outs"]]
+        for table_id in written[name]:
+            number = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}.get(table_id, table_id)
+            for ext in ("md", "csv", "tex"):
+                assert f"results/tables/table_{number}.{ext}" in outs
+
+
+def _with(params, **pipeline):
+    changed = copy.deepcopy(params)
+    changed["pipeline"] = pipeline
+    return changed
+
+
+@pytest.mark.parametrize("pipeline, message", [
+    ({"evaluate": {"eigne": ["dipe"]}}, "unknown protocol 'eigne' in pipeline.evaluate"),
+    ({"evaluate": {"eigen": ["dipee"]}}, "pipeline.evaluate.eigen: unknown variant 'dipee'"),
+    ({"evaluate": {"eigen": "dipe"}}, "pipeline.evaluate.eigen: expected a list"),
+    ({"evaluate": {"eigen": ["dipe", "dipe"]}}, "listed twice: dipe"),
+    ({"evalute": {}}, "unknown key 'evalute' in pipeline"),
+    ({"replicates": {"dipe": ["nope"]}}, "pipeline.replicates.dipe: unknown variant 'nope'"),
+    ({"replicates": {"dipe": ["baseline2"], "baseline2": ["baseline1"]}}, "already a base"),
+])
+def test_bad_pipeline_entries_name_key_and_value(params, pipeline, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        pipeline_evaluations(_with(params, **pipeline))
+        pipeline_replicates(_with(params, **pipeline))
+
+
+def test_load_params_names_the_file(params, tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(_with(params, evaluate={"eigen": ["x"]})))
+    with pytest.raises(ConfigError, match=r"params.yaml: pipeline.evaluate.eigen: unknown variant 'x'"):
+        load_params(path)
