@@ -169,3 +169,9 @@ pipeline:
     regions: [dipe, dorn, monodepth2_s, monodepth2_m, baseline2_weighted]
     odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
     cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
+  # Seed replicates: variant -> variants that repeat it with another `train: {seed: N}`; the
+  # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
+  #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
+  #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in the `evaluate`
+  #   lists that hold dipe. Empty until the mini recipe settles its seeds (time budget).
+  replicates: {}
