@@ -146,6 +146,112 @@ def _paper_rows(table: PaperTable) -> list[list[PaperRow]]:
     return list(grouped.values())
 
 
+def _row_cells(table: PaperTable, printed: Sequence[PaperRow], data: Mapping[str, Any] | None,
+               replicates: Sequence[MetricsFile]) -> dict[str, Cell]:
+    """The cells of one printed row: ours (value, interval, seed statistics) and the paper's."""
+    first = printed[0]
+    by_sequence = {r.sequence: r for r in printed}
+    cells: dict[str, Cell] = {}
+    for key, sequence, metric in _cell_keys(table):
+        paper = by_sequence[sequence].values.get(metric)
+        if data is None:
+            cells[key] = Cell(paper=paper)
+            continue
+        value = metric_value(data, metric, first.region, sequence)
+        seeds = [value] + [metric_value(f.data, metric, first.region, sequence) for f in replicates]
+        mean, std, count = seed_statistics(seeds)
+        cells[key] = Cell(reproduced=value,
+                          interval=metric_interval(data, metric, first.region, sequence),
+                          paper=paper, seed_mean=mean, seed_std=std,
+                          seed_count=count if mean is not None else 0)
+    return cells
+
+
+def _row_status(variant: str | None, data: Mapping[str, Any] | None,
+                cells: Mapping[str, Cell]) -> str:
+    if variant is None:
+        return "paper only"
+    if data is None or all(c.reproduced is None for c in cells.values()):
+        return "missing"
+    return "reproduced"
+
+
+def _build_rows(table: PaperTable, files: Mapping[str, MetricsFile],
+                repeat_files: Mapping[str, Sequence[MetricsFile]], labels: Mapping[str, str],
+                include_paper_only: bool) -> list[TableRow]:
+    rows: list[TableRow] = []
+    for printed in _paper_rows(table):
+        first = printed[0]
+        variant = first.variant
+        if variant is None and not include_paper_only:
+            continue
+        data = files[variant].data if variant else None
+        cells = _row_cells(table, printed, data, repeat_files.get(variant, []) if variant else [])
+        rows.append(TableRow(
+            label=first.label, variant=variant,
+            variant_label=labels.get(variant, variant) if variant else "",
+            status=_row_status(variant, data, cells), group=first.group, region=first.region,
+            columns={c: first.extra.get(c) for c in table.columns}, cells=cells,
+            note=first.note, dagger=bool(first.extra.get("dagger", False))))
+    return rows
+
+
+def _build_regions(table: PaperTable, files: Mapping[str, MetricsFile]) -> list[RegionInfo]:
+    """The paper's pixel amounts per region and ours (any variant's file: they depend on the GT
+    only)."""
+    regions = []
+    for region in table.regions:
+        pixels = percent = None
+        for file in files.values():
+            pixels = region_amount(file.data, region.name)
+            percent = region_percent(file.data, region.name)
+            if pixels is not None:
+                break
+        regions.append(RegionInfo(region.name, region.label, region.pixels_k, region.percent,
+                                  pixels, percent))
+    return regions
+
+
+def _missing_notes(table: PaperTable, files: Mapping[str, MetricsFile],
+                   repeat_files: Mapping[str, Sequence[MetricsFile]],
+                   rows: Sequence[TableRow]) -> list[str]:
+    """"<path> (missing)" per absent file, "<path> (lacks ...)" per file without some values."""
+    missing = [f"{f.path} ({f.problem})" for reps in repeat_files.values() for f in reps
+               if f.data is None]
+    n_keys = len(_cell_keys(table))
+    for variant, file in files.items():
+        if file.data is None:
+            missing.append(f"{file.path} ({file.problem})")
+            continue
+        lacking: dict[str | None, list[str]] = {}
+        for r in rows:
+            if r.variant == variant:
+                absent = [k for k, c in r.cells.items() if c.reproduced is None]
+                if absent:
+                    lacking.setdefault(r.region, []).extend(absent)
+        if lacking:
+            parts = []
+            for region, keys in lacking.items():
+                what = "all metrics" if len(keys) == n_keys else ", ".join(keys)
+                parts.append(f"{region}: {what}" if region else what)
+            missing.append(f"{file.path} (lacks {'; '.join(parts)})")
+    return missing
+
+
+def _profile_warning(files: Mapping[str, MetricsFile]) -> list[str]:
+    profiles = sorted({str(f.data["profile"]) for f in files.values()
+                       if f.data is not None and f.data.get("profile") is not None})
+    if len(profiles) <= 1:
+        return []
+    return ["Warning: the metrics files come from different profiles ("
+            + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable."]
+
+
+def _title(table: PaperTable) -> str:
+    name = f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
+    return name + (f": {table.caption}" if table.caption else "")
+
+
 def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
                 notes: Sequence[str] = (),
@@ -158,87 +264,17 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
     ``replicates``: variant -> the variants repeating it with other seeds (their metrics in
     ``metrics`` too); their cells get the mean ± std over seeds.
     """
-    labels = labels or {}
-    replicates = replicates or {}
     files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
     repeat_files = {v: [_as_metrics_file(r, table.protocol, metrics.get(r)) for r in reps]
-                    for v, reps in replicates.items() if v in files}
-    rows: list[TableRow] = []
-    for printed in _paper_rows(table):
-        first = printed[0]
-        by_sequence = {r.sequence: r for r in printed}
-        variant = first.variant
-        if variant is None and not include_paper_only:
-            continue
-        data = files[variant].data if variant else None
-        cells: dict[str, Cell] = {}
-        for key, sequence, metric in _cell_keys(table):
-            paper = by_sequence[sequence].values.get(metric)
-            if data is None:
-                cells[key] = Cell(paper=paper)
-            else:
-                value = metric_value(data, metric, first.region, sequence)
-                seeds = [value] + [metric_value(f.data, metric, first.region, sequence)
-                                   for f in repeat_files.get(variant, [])]
-                mean, std, count = seed_statistics(seeds)
-                cells[key] = Cell(
-                    reproduced=value,
-                    interval=metric_interval(data, metric, first.region, sequence), paper=paper,
-                    seed_mean=mean, seed_std=std, seed_count=count if mean is not None else 0)
-        if variant is None:
-            status = "paper only"
-        elif data is None or all(c.reproduced is None for c in cells.values()):
-            status = "missing"
-        else:
-            status = "reproduced"
-        rows.append(TableRow(
-            label=first.label, variant=variant,
-            variant_label=labels.get(variant, variant) if variant else "",
-            status=status, group=first.group, region=first.region,
-            columns={c: first.extra.get(c) for c in table.columns}, cells=cells,
-            note=first.note, dagger=bool(first.extra.get("dagger", False))))
-
-    regions = []
-    for region in table.regions:
-        pixels = percent = None
-        for file in files.values():  # the amount depends on the GT only: any variant's file
-            pixels = region_amount(file.data, region.name)
-            percent = region_percent(file.data, region.name)
-            if pixels is not None:
-                break
-        regions.append(RegionInfo(region.name, region.label, region.pixels_k, region.percent,
-                                  pixels, percent))
-
-    missing = [f"{f.path} ({f.problem})" for reps in repeat_files.values() for f in reps
-               if f.data is None]
-    for variant, file in files.items():
-        if file.data is None:
-            missing.append(f"{file.path} ({file.problem})")
-            continue
-        lacking: dict[str | None, list[str]] = {}
-        for r in rows:
-            if r.variant == variant:
-                absent = [k for k, c in r.cells.items() if c.reproduced is None]
-                if absent:
-                    lacking.setdefault(r.region, []).extend(absent)
-        if lacking:
-            n_keys = len(_cell_keys(table))
-            parts = []
-            for region, keys in lacking.items():
-                what = "all metrics" if len(keys) == n_keys else ", ".join(keys)
-                parts.append(f"{region}: {what}" if region else what)
-            missing.append(f"{file.path} (lacks {'; '.join(parts)})")
-    profiles = sorted({str(f.data["profile"]) for f in files.values()
-                       if f.data is not None and f.data.get("profile") is not None})
-    if len(profiles) > 1:
-        notes = (*notes, "Warning: the metrics files come from different profiles ("
-                 + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable.")
-    title = (f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
-             ) + (f": {table.caption}" if table.caption else "")
-    return Table(id=table.id, title=title, protocol=table.protocol, metrics=table.metrics,
-                 decimals=table.decimals, columns=table.columns, rows=tuple(rows),
-                 regions=tuple(regions), sequences=table.sequences, missing=tuple(missing),
-                 notes=tuple(notes) + ((table.legend,) if table.legend else ()))
+                    for v, reps in (replicates or {}).items() if v in files}
+    rows = _build_rows(table, files, repeat_files, labels or {}, include_paper_only)
+    all_notes = (*notes, *_profile_warning(files), *((table.legend,) if table.legend else ()))
+    return Table(id=table.id, title=_title(table), protocol=table.protocol,
+                 metrics=table.metrics, decimals=table.decimals, columns=table.columns,
+                 rows=tuple(rows), regions=tuple(_build_regions(table, files)),
+                 sequences=table.sequences,
+                 missing=tuple(_missing_notes(table, files, repeat_files, rows)),
+                 notes=tuple(all_notes))
 
 
 # ------------------------------------------------------------------------------------------
