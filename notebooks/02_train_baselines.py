@@ -35,7 +35,10 @@ stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
 
-def show_curves(variants, metric="val/abs_rel"):
+def show_curves(table_ids, metric="val/abs_rel"):
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -63,8 +66,7 @@ def show_grid(variants, filename, **kwargs):
 # every epoch; the checkpoint with the best value is evaluated.
 
 # %%
-show_curves(["dipe", "monodepth2_m", "monodepth2_s", "dorn", "benchmark_dipe",
-             "benchmark_monodepth2"])
+show_curves(["I", "II"])
 
 # %% [markdown]
 # ## Tables I and II

@@ -34,7 +34,10 @@ stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
 
-def show_curves(variants, metric="val/abs_rel"):
+def show_curves(table_ids, metric="val/abs_rel"):
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -60,10 +63,8 @@ def show_grid(variants, filename, **kwargs):
 # ## Validation curves
 
 # %%
-show_curves(["baseline1", "baseline1_outlier", "baseline1_weighted", "baseline1_dipe"])
-show_curves(["baseline2", "baseline2_fullres", "baseline2_fullres_outlier", "baseline2_outlier",
-             "baseline2_weighted", "dipe"])
-show_curves(["dipe_f1000", "dipe_f0500", "dipe", "dipe_f0125"])
+show_curves(["III"])
+show_curves(["f_sweep"])
 
 # %% [markdown]
 # ## Table III and the f-sweep

@@ -34,7 +34,10 @@ stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
 
-def show_curves(variants, metric="val/abs_rel"):
+def show_curves(table_ids, metric="val/abs_rel"):
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -60,7 +63,7 @@ def show_grid(variants, filename, **kwargs):
 # ## Validation curves
 
 # %%
-show_curves(["dipe", "baseline2_weighted", "monodepth2_m", "monodepth2_s", "dorn"])
+show_curves(["IV"])
 
 # %% [markdown]
 # ## Table IV (pixel amounts per region: the paper's and ours)

@@ -33,7 +33,10 @@ stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
 
-def show_curves(variants, metric="val/abs_rel"):
+def show_curves(table_ids, metric="val/abs_rel"):
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -60,7 +63,7 @@ def show_grid(variants, filename, **kwargs):
 # The odometry split has no depth ground truth: the trainer validates on the mean objective.
 
 # %%
-show_curves(["odom_dipe_2", "odom_dipe_3", "odom_dipe_5"], metric="val/loss")
+show_curves(["V"], metric="val/loss")
 
 # %% [markdown]
 # ## Table V

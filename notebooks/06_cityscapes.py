@@ -33,7 +33,10 @@ stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
 
-def show_curves(variants, metric="val/abs_rel"):
+def show_curves(table_ids, metric="val/abs_rel"):
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -59,8 +62,7 @@ def show_grid(variants, filename, **kwargs):
 # ## Validation curves
 
 # %%
-show_curves(["cs_dipe", "cs_dipe_no_outlier", "cs_dipe_no_weighted", "cs_baseline2",
-             "cs_monodepth2"])
+show_curves(["VI"])
 
 # %% [markdown]
 # ## Table VI

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import re
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -238,7 +239,7 @@ def depth_grid_figure(samples: Sequence[GridSample], cmap: str = "magma",
                 ax.imshow(panel, cmap=None if row == 0 else cmap, vmin=0, vmax=1,
                           interpolation="nearest", aspect="auto")
             if col == 0:
-                ax.set_ylabel(row_names[row], fontsize=9)
+                ax.set_ylabel(textwrap.fill(row_names[row], 18), fontsize=8)
             if row == 0 and sample.name:
-                ax.set_title(sample.name, fontsize=9)
+                ax.set_title(textwrap.fill(sample.name, 36), fontsize=7)
     return fig

@@ -28,8 +28,8 @@ def compare_rows(table: Table, variant: str, other: str, key: str = "abs_rel",
         lacking = ", ".join(v for v, x in ((variant, a), (other, b)) if x is None)
         return f"No comparison of {key}{where}: no metrics for {lacking}."
     lower = LOWER_IS_BETTER.get(key.rsplit("/", 1)[-1], True)
-    if a == b:
-        verdict = "the same"
+    if round(abs(a - b), decimals) == 0:
+        verdict = f"equal to {decimals} decimals"
     else:
         better = (a < b) == lower
         verdict = f"{name_a if better else name_b} is better by {abs(a - b):.{decimals}f}"

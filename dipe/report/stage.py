@@ -56,6 +56,14 @@ class Stage:
     def markdown(self, table: Table) -> str:
         return render_markdown(table)
 
+    def table_variants(self, table_ids: Sequence[str]) -> tuple[list[str], list[str]]:
+        """The variants reproducing rows of these tables (paper_numbers.yaml), in table order:
+        (those defined in params.yaml, those that are not)."""
+        paper = load_paper_numbers()
+        wanted = list(dict.fromkeys(v for t in table_ids for v in paper.table(t).variants()))
+        known = self.params.get("variants") or {}
+        return [v for v in wanted if v in known], [v for v in wanted if v not in known]
+
     def runs(self, variants: Sequence[str]) -> dict[str, Path]:
         """label (``<variant>: <params.yaml label>``) -> run folder, for the curves."""
         labels = self.labels()
@@ -69,13 +77,13 @@ class Stage:
         from dipe.evaluate.qualitative import predict_samples
         from dipe.report.figures import GridSample, depth_grid_figure, save_figure
 
-        cfgs = {f"{v} ({self.labels().get(v, v)})": self.config(v) for v in variants}
+        cfgs = {self.labels().get(v, v): self.config(v) for v in variants}
         if not all(checkpoint_path(c).is_file() for c in cfgs.values()):
             return None
         samples = predict_samples(cfgs, protocol, count, prefer_label)
         grid = [GridSample(image=s.image, predictions=s.predictions, gt=s.depth_gt,
                            name=s.name if s.label_pixels is None
-                           else f"{s.name} ({s.label_pixels} px of label {prefer_label})")
+                           else f"{s.name} ({s.label_pixels} px of motion label {prefer_label})")
                 for s in samples]
         return save_figure(depth_grid_figure(grid), self.results / "figures" / filename)
 

@@ -212,16 +212,22 @@ def _build_regions(table: PaperTable, files: Mapping[str, MetricsFile]) -> list[
     return regions
 
 
+def _shown(path: Path) -> str:
+    """``metrics/<protocol>/<variant>.json``: the part of a metrics path that is the same on
+    every machine (the tables are committed)."""
+    return "/".join(Path(path).parts[-3:])
+
+
 def _missing_notes(table: PaperTable, files: Mapping[str, MetricsFile],
                    repeat_files: Mapping[str, Sequence[MetricsFile]],
                    rows: Sequence[TableRow]) -> list[str]:
     """"<path> (missing)" per absent file, "<path> (lacks ...)" per file without some values."""
-    missing = [f"{f.path} ({f.problem})" for reps in repeat_files.values() for f in reps
+    missing = [f"{_shown(f.path)} ({f.problem})" for reps in repeat_files.values() for f in reps
                if f.data is None]
     n_keys = len(_cell_keys(table))
     for variant, file in files.items():
         if file.data is None:
-            missing.append(f"{file.path} ({file.problem})")
+            missing.append(f"{_shown(file.path)} ({file.problem})")
             continue
         lacking: dict[str | None, list[str]] = {}
         for r in rows:
@@ -234,7 +240,7 @@ def _missing_notes(table: PaperTable, files: Mapping[str, MetricsFile],
             for region, keys in lacking.items():
                 what = "all metrics" if len(keys) == n_keys else ", ".join(keys)
                 parts.append(f"{region}: {what}" if region else what)
-            missing.append(f"{file.path} (lacks {'; '.join(parts)})")
+            missing.append(f"{_shown(file.path)} (lacks {'; '.join(parts)})")
     return missing
 
 
