@@ -13,8 +13,9 @@ from dipe.io import atomic_write_json, read_json
 from dipe.report.paper import load_paper_numbers
 from dipe.report.results import (load_metrics, metric_interval, metric_value, metrics_path,
                                  region_amount, region_percent)
-from dipe.report.tables import (DASH, build_table, build_tables, render_markdown, table_filename,
-                                write_tables)
+from dipe.report.render import (render_csv, render_latex, render_markdown, table_filename,
+                                table_grid, write_tables)
+from dipe.report.tables import DASH, build_table, build_tables
 
 from dipe.evaluate.benchmark import BenchmarkProtocol
 from dipe.evaluate.eigen import EigenProtocol
@@ -158,12 +159,20 @@ def test_table_i_puts_the_reproduced_value_beside_the_papers(tmp_path, paper):
     assert cell.paper == 0.112
     assert table.row(label="Eigen et al.").status == "paper only"
     assert table.row(variant="monodepth2_m").status == "missing"
-    text = render_markdown(table)
+    lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
     lo, hi = data["intervals"]["abs_rel"]
-    expected = f"{data['metrics']['abs_rel']:.3f} [{lo:.3f}, {hi:.3f}] (paper 0.112)"
-    assert expected in text
-    assert f"{DASH} (paper 0.115)" in text  # Monodepth2 (M): no metrics
-    assert "(paper 0.203)" in text  # Eigen et al.: the paper's value only
+    ours = next(i for i, ln in enumerate(lines) if "ours: `dipe`" in ln)
+    abs_rel = lines[0].split("|").index(" Abs Rel ↓ ")
+    assert lines[ours].split("|")[abs_rel].strip() == (
+        f"{data['metrics']['abs_rel']:.3f} ({lo:.3f}–{hi:.3f})")
+    # the paper's value on the next line, in the same column
+    assert lines[ours + 1].split("|")[2].strip() == "paper"
+    assert lines[ours + 1].split("|")[abs_rel].strip() == "0.112"
+    m2 = next(i for i, ln in enumerate(lines) if "ours: `monodepth2_m`" in ln)
+    assert lines[m2].split("|")[abs_rel].strip() == DASH  # Monodepth2 (M): no metrics
+    assert lines[m2 + 1].split("|")[abs_rel].strip() == "0.115"
+    eigen = next(ln for ln in lines if ln.startswith("| Eigen et al."))
+    assert "reported only" in eigen and eigen.split("|")[abs_rel].strip() == "0.203"
 
 
 def test_missing_metrics_never_crash_nor_invent(tmp_path, paper):
@@ -219,7 +228,9 @@ def test_table_v_shows_mean_and_std_per_sequence(tmp_path, paper):
     assert row.cells["10/ate_std"].paper == 0.008
     text = render_markdown(table)
     assert f"{s09['ate_mean']:.3f} ± {s09['ate_std']:.3f}" in text
-    assert "(paper 0.012 ± 0.006)" in text
+    ours = next(ln for ln in text.splitlines() if "ours: `odom_dipe_5`" in ln)
+    paper_line = text.splitlines()[text.splitlines().index(ours) + 1]
+    assert "| paper |" in paper_line and "0.012 ± 0.006" in paper_line
     assert table.row(label="Monodepth2").variant is None
 
 
@@ -229,7 +240,10 @@ def test_table_ii_benchmark(tmp_path, paper):
     row = table.row(variant="benchmark_dipe")
     assert row.cells["silog"].reproduced == pytest.approx(data["metrics"]["silog"])
     text = render_markdown(table)
-    assert "(paper 14.84)" in text and "sqErrorRel" in text and "iRMSE" in text
+    assert "| 14.84 |" in text and "sqErrorRel" in text and "iRMSE" in text
+    assert "val_selection_cropped" not in text  # build_table alone adds no protocol note
+    built = build_tables(tmp_path, paper, table_ids=["II"])[0]
+    assert any("val_selection_cropped" in n and "server" in n for n in built.notes)
 
 
 def test_f_sweep_has_no_paper_values(tmp_path, paper):
@@ -238,7 +252,7 @@ def test_f_sweep_has_no_paper_values(tmp_path, paper):
     assert [r.columns["f"] for r in table.rows] == [1.0, 0.5, 0.25, 0.125]
     assert table.row(variant="dipe_f0500").status == "missing"
     text = render_markdown(table)
-    assert "paper" not in text.split("\n\n")[1]  # the table body quotes no paper value
+    assert not any("| paper |" in ln for ln in text.splitlines())  # no paper value to quote
     assert "dipe_f0500.json (missing)" in text
 
 
@@ -266,18 +280,21 @@ def test_markdown_rows_have_the_headers_width(paper, table_id):
     lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
     widths = {len(re.findall(r"(?<!\\)\|", ln)) for ln in lines}
     assert len(widths) == 1
-    assert len(lines) == 2 + len(table.rows)
+    paper_lines = sum(1 for r in table.rows if r.variant is not None
+                      and any(c.paper is not None for c in r.cells.values()))
+    assert len(lines) == 2 + len(table.rows) + paper_lines
 
 
 def test_write_tables_writes_each_file_atomically(tmp_path, paper):
     write_metrics(tmp_path, "eigen", "dipe", eigen_json("dipe"))
-    paths = write_tables(tmp_path, paper)
+    paths = write_tables(tmp_path, build_tables(tmp_path, paper))
     names = sorted(p.name for p in paths)
-    assert names == sorted([f"table_{n}.md" for n in range(1, 7)] + ["table_f_sweep.md"])
-    assert table_filename("IV") == "table_4.md"
+    assert names == sorted(f"table_{n}.{ext}" for n in [*range(1, 7), "f_sweep"]
+                           for ext in ("md", "csv", "tex"))
+    assert table_filename("IV") == "table_4.md" and table_filename("I", "tex") == "table_1.tex"
     folder = tmp_path / "tables"
     assert sorted(p.name for p in folder.iterdir()) == names  # no temporary files left
-    assert "(paper 0.112)" in (folder / "table_1.md").read_text()
+    assert "| 0.112 |" in (folder / "table_1.md").read_text()
     assert (folder / "table_3.md").read_text().count("`dipe`") == 1
 
 
@@ -293,3 +310,100 @@ def test_metrics_from_different_profiles_are_flagged(paper):
 def test_bad_metrics_argument_is_a_clear_error(paper):
     with pytest.raises(TypeError, match="metrics for 'dipe'"):
         build_table(paper.table("I"), {"dipe": [1, 2, 3]})
+
+
+def test_csv_keeps_full_precision_and_both_sources(tmp_path, paper):
+    import csv
+    import io
+
+    data = eigen_json("dipe")
+    table = build_table(paper.table("I"), {"dipe": data})
+    rows = list(csv.DictReader(io.StringIO(render_csv(table))))
+    ours = next(r for r in rows if r["variant"] == "dipe" and r["source"] == "ours")
+    theirs = next(r for r in rows if r["variant"] == "dipe" and r["source"] == "paper")
+    assert float(ours["abs_rel"]) == data["metrics"]["abs_rel"]  # not rounded
+    assert [float(ours["abs_rel_lo"]), float(ours["abs_rel_hi"])] == data["intervals"]["abs_rel"]
+    assert float(theirs["abs_rel"]) == 0.112 and theirs["abs_rel_lo"] == ""
+    other = next(r for r in rows if r["method"] == "Eigen et al.")
+    assert other["source"] == "paper" and other["variant"] == "" and float(other["a1"]) == 0.702
+    # every paper row of the table once, plus one line per reproduced variant
+    assert sum(r["source"] == "ours" for r in rows) == len(paper.table("I").variants())
+
+
+def test_latex_has_one_line_per_grid_row_and_escapes(paper):
+    table = build_table(paper.table("I"), {}, {"monodepth2_m": "Monodepth2-M (ours)"})
+    tex = render_latex(table)
+    header, grid = table_grid(table)
+    body = tex.split("\\midrule\n")[1].split("\\bottomrule")[0]
+    assert body.count("\\\\\n") == len(grid)
+    assert "monodepth2\\_m" in tex and "`" not in tex
+    assert re.search(r"(?<!\\)[_%#]", tex) is None  # every special character escaped
+    assert tex.startswith("\\begin{table}") and tex.rstrip().endswith("\\end{table}")
+    assert all(line.count(" & ") == len(header) - 1 for line in body.splitlines())
+
+
+def test_seed_statistics_by_hand():
+    from dipe.report.tables import seed_statistics
+
+    mean, std, n = seed_statistics([0.1, None, 0.2, 0.3])
+    assert (mean, n) == (pytest.approx(0.2), 3)
+    assert std == pytest.approx(0.1)  # sqrt(((-.1)^2 + 0 + .1^2) / (3 - 1))
+    assert seed_statistics([0.1, None]) == (None, None, 1)
+
+
+def test_replicates_give_mean_and_std_next_to_the_interval(paper):
+    runs = {"dipe": eigen_json("dipe", seed=0), "dipe_s1": eigen_json("dipe", seed=1),
+            "dipe_s2": eigen_json("dipe", seed=2)}
+    values = [r["metrics"]["abs_rel"] for r in runs.values()]
+    table = build_table(paper.table("I"), runs, replicates={"dipe": ["dipe_s1", "dipe_s2"]})
+    cell = table.row(variant="dipe").cells["abs_rel"]
+    assert cell.reproduced == pytest.approx(values[0])  # the base run's own value stays
+    assert cell.seed_mean == pytest.approx(np.mean(values))
+    assert cell.seed_std == pytest.approx(np.std(values, ddof=1)) and cell.seed_count == 3
+    text = render_markdown(table)
+    assert f"; {np.mean(values):.3f} ± {np.std(values, ddof=1):.3f} over 3 seeds" in text
+    rows = render_csv(table).splitlines()
+    assert "abs_rel_seed_mean" in rows[0]
+    # a replicate without metrics is named, and the statistics use the runs that have them
+    partial = build_table(paper.table("I"), {"dipe": runs["dipe"], "dipe_s1": runs["dipe_s1"]},
+                          replicates={"dipe": ["dipe_s1", "dipe_s2"]})
+    assert partial.row(variant="dipe").cells["abs_rel"].seed_count == 2
+    assert any("dipe_s2.json (missing)" in m for m in partial.missing)
+
+
+def test_findings_are_computed_from_the_table(paper):
+    from dipe.report.findings import best_row, compare_rows
+
+    a, b = eigen_json("dipe", seed=0), eigen_json("monodepth2_m", seed=3)
+    table = build_table(paper.table("I"), {"dipe": a, "monodepth2_m": b},
+                        {"dipe": "DiPE", "monodepth2_m": "Monodepth2-M (ours)"})
+    va, vb = a["metrics"]["abs_rel"], b["metrics"]["abs_rel"]
+    text = compare_rows(table, "dipe", "monodepth2_m")
+    assert text.startswith(f"DiPE's abs_rel is {va:.3f} vs {vb:.3f} for Monodepth2-M (ours)")
+    winner = "DiPE" if va < vb else "Monodepth2-M (ours)"
+    assert f"{winner} is better by {abs(va - vb):.3f}" in text
+    assert "No seed spread for DiPE, Monodepth2-M (ours)" in text
+    a1 = compare_rows(table, "dipe", "monodepth2_m", "a1")  # higher is better
+    winner = "DiPE" if a["metrics"]["a1"] > b["metrics"]["a1"] else "Monodepth2-M (ours)"
+    assert f"{winner} is better" in a1 and "higher is better" in a1
+    assert "no metrics for dorn" in compare_rows(table, "dipe", "dorn")
+    best = "dipe" if va < vb else "monodepth2_m"
+    assert f"(`{best}`)" in best_row(table) and "of 2 reproduced rows" in best_row(table)
+
+
+def test_findings_compare_the_seed_spread(paper):
+    from dipe.report.findings import compare_rows
+
+    runs = {f"{v}{s}": eigen_json(v, seed=i)
+            for i, (v, s) in enumerate([(v, s) for v in ("dipe", "baseline2") for s in ("", "_s1")])}
+    table = build_table(paper.table("III"), runs,
+                        replicates={"dipe": ["dipe_s1"], "baseline2": ["baseline2_s1"]})
+    mean_a = np.mean([runs["dipe"]["metrics"]["abs_rel"], runs["dipe_s1"]["metrics"]["abs_rel"]])
+    mean_b = np.mean([runs["baseline2"]["metrics"]["abs_rel"],
+                      runs["baseline2_s1"]["metrics"]["abs_rel"]])
+    std = max(np.std([runs["dipe"]["metrics"]["abs_rel"], runs["dipe_s1"]["metrics"]["abs_rel"]], ddof=1),
+              np.std([runs["baseline2"]["metrics"]["abs_rel"],
+                      runs["baseline2_s1"]["metrics"]["abs_rel"]], ddof=1))
+    text = compare_rows(table, "dipe", "baseline2")
+    verdict = "exceeds" if abs(mean_a - mean_b) > std else "does not exceed"
+    assert f"the difference of the means, {abs(mean_a - mean_b):.3f}, {verdict}" in text

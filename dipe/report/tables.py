@@ -2,12 +2,9 @@
 
 Pure builders: :func:`build_table` takes one :class:`~dipe.report.paper.PaperTable` and the
 reproduced metrics of its variants (``dipe.report.results.MetricsFile`` or plain dicts) and gives
-a :class:`Table` (a list of :class:`TableRow`, no pandas); :func:`render_markdown` turns it into
-Markdown, each cell ``reproduced [95% interval] (paper value)``. A variant without metrics shows
-"—" and the table's notes name the missing files; nothing is ever filled in.
-
-The I/O wrappers :func:`build_tables` / :func:`write_tables` read ``results/metrics/`` and write
-``results/tables/table_<n>.md`` atomically.
+a :class:`Table` (a list of :class:`TableRow`, no pandas). A variant without metrics shows "—"
+and the table's notes name the missing files; nothing is ever filled in. :func:`build_tables`
+reads ``results/metrics/``. Rendering (Markdown, CSV, LaTeX) is :mod:`dipe.report.render`.
 """
 
 from __future__ import annotations
@@ -16,7 +13,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
-from dipe.io import atomic_write_text
 from dipe.report.paper import PaperNumbers, PaperRow, PaperTable, load_paper_numbers
 from dipe.report.results import (MetricsFile, load_protocol, metric_interval, metric_value,
                                  region_amount, region_percent)
@@ -26,35 +22,41 @@ __all__ = [
     "TableRow",
     "RegionInfo",
     "Table",
-    "METRIC_HEADERS",
+    "DASH",
     "build_table",
-    "render_markdown",
-    "table_filename",
-    "write_table",
     "build_tables",
-    "write_tables",
+    "protocol_notes",
+    "seed_statistics",
 ]
 
 DASH = "—"
 
-METRIC_HEADERS: dict[str, str] = {
-    "abs_rel": "Abs Rel ↓", "sq_rel": "Sq Rel ↓", "rmse": "RMSE ↓", "rmse_log": "RMSE log ↓",
-    "a1": "δ<1.25 ↑", "a2": "δ<1.25² ↑", "a3": "δ<1.25³ ↑",
-    "silog": "SILog ↓", "irmse": "iRMSE ↓", "ate_mean": "ATE mean", "ate_std": "ATE std",
-}
-_BENCHMARK_HEADERS = {"sq_rel": "sqErrorRel ↓", "abs_rel": "absErrorRel ↓"}
-_COLUMN_HEADERS = {"train": "Train", "resolution": "Resolution", "frames": "# frames",
-                   "full_res": "F.r. m.s.", "weighted": "Wt. m.s.", "outlier": "Ol. m.", "f": "f"}
 _ROMAN_TO_NUMBER = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One value: ``reproduced`` (None: not available), its ``interval`` and the ``paper``'s."""
+    """One value: ``reproduced`` (None: not available), its ``interval`` and the ``paper``'s;
+    where the variant has seed replicates, ``seed_mean`` and ``seed_std`` (sample std, ddof 1)
+    over the ``seed_count`` runs (the variant's own included) that have the value."""
 
     reproduced: float | None = None
     interval: tuple[float, float] | None = None
     paper: float | None = None
+    seed_mean: float | None = None
+    seed_std: float | None = None
+    seed_count: int = 0
+
+
+def seed_statistics(values: Sequence[float | None]) -> tuple[float | None, float | None, int]:
+    """(mean, sample std, count) of the values present; (None, None, n) below two values."""
+    present = [float(v) for v in values if v is not None]
+    n = len(present)
+    if n < 2:
+        return None, None, n
+    mean = sum(present) / n
+    std = (sum((v - mean) ** 2 for v in present) / (n - 1)) ** 0.5
+    return mean, std, n
 
 
 @dataclass(frozen=True)
@@ -144,62 +146,88 @@ def _paper_rows(table: PaperTable) -> list[list[PaperRow]]:
     return list(grouped.values())
 
 
-def build_table(table: PaperTable, metrics: Mapping[str, Any],
-                labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
-                notes: Sequence[str] = ()) -> Table:
-    """Build one table from the paper's rows and the reproduced metrics.
+def _row_cells(table: PaperTable, printed: Sequence[PaperRow], data: Mapping[str, Any] | None,
+               replicates: Sequence[MetricsFile]) -> dict[str, Cell]:
+    """The cells of one printed row: ours (value, interval, seed statistics) and the paper's."""
+    first = printed[0]
+    by_sequence = {r.sequence: r for r in printed}
+    cells: dict[str, Cell] = {}
+    for key, sequence, metric in _cell_keys(table):
+        paper = by_sequence[sequence].values.get(metric)
+        if data is None:
+            cells[key] = Cell(paper=paper)
+            continue
+        value = metric_value(data, metric, first.region, sequence)
+        seeds = [value] + [metric_value(f.data, metric, first.region, sequence) for f in replicates]
+        mean, std, count = seed_statistics(seeds)
+        cells[key] = Cell(reproduced=value,
+                          interval=metric_interval(data, metric, first.region, sequence),
+                          paper=paper, seed_mean=mean, seed_std=std,
+                          seed_count=count if mean is not None else 0)
+    return cells
 
-    ``metrics``: variant -> MetricsFile | parsed JSON dict | None (a variant absent from the
-    mapping counts as missing). ``labels``: variant -> params.yaml label (the honest name of our
-    re-implementation). ``include_paper_only``: keep the rows of other methods (paper values only).
-    """
-    labels = labels or {}
-    files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
+
+def _row_status(variant: str | None, data: Mapping[str, Any] | None,
+                cells: Mapping[str, Cell]) -> str:
+    if variant is None:
+        return "paper only"
+    if data is None or all(c.reproduced is None for c in cells.values()):
+        return "missing"
+    return "reproduced"
+
+
+def _build_rows(table: PaperTable, files: Mapping[str, MetricsFile],
+                repeat_files: Mapping[str, Sequence[MetricsFile]], labels: Mapping[str, str],
+                include_paper_only: bool) -> list[TableRow]:
     rows: list[TableRow] = []
     for printed in _paper_rows(table):
         first = printed[0]
-        by_sequence = {r.sequence: r for r in printed}
         variant = first.variant
         if variant is None and not include_paper_only:
             continue
         data = files[variant].data if variant else None
-        cells: dict[str, Cell] = {}
-        for key, sequence, metric in _cell_keys(table):
-            paper = by_sequence[sequence].values.get(metric)
-            if data is None:
-                cells[key] = Cell(paper=paper)
-            else:
-                cells[key] = Cell(
-                    reproduced=metric_value(data, metric, first.region, sequence),
-                    interval=metric_interval(data, metric, first.region, sequence), paper=paper)
-        if variant is None:
-            status = "paper only"
-        elif data is None or all(c.reproduced is None for c in cells.values()):
-            status = "missing"
-        else:
-            status = "reproduced"
+        cells = _row_cells(table, printed, data, repeat_files.get(variant, []) if variant else [])
         rows.append(TableRow(
             label=first.label, variant=variant,
             variant_label=labels.get(variant, variant) if variant else "",
-            status=status, group=first.group, region=first.region,
+            status=_row_status(variant, data, cells), group=first.group, region=first.region,
             columns={c: first.extra.get(c) for c in table.columns}, cells=cells,
             note=first.note, dagger=bool(first.extra.get("dagger", False))))
+    return rows
 
+
+def _build_regions(table: PaperTable, files: Mapping[str, MetricsFile]) -> list[RegionInfo]:
+    """The paper's pixel amounts per region and ours (any variant's file: they depend on the GT
+    only)."""
     regions = []
     for region in table.regions:
         pixels = percent = None
-        for file in files.values():  # the amount depends on the GT only: any variant's file
+        for file in files.values():
             pixels = region_amount(file.data, region.name)
             percent = region_percent(file.data, region.name)
             if pixels is not None:
                 break
         regions.append(RegionInfo(region.name, region.label, region.pixels_k, region.percent,
                                   pixels, percent))
+    return regions
 
-    missing = []
+
+def _shown(path: Path) -> str:
+    """``metrics/<protocol>/<variant>.json``: the part of a metrics path that is the same on
+    every machine (the tables are committed)."""
+    return "/".join(Path(path).parts[-3:])
+
+
+def _missing_notes(table: PaperTable, files: Mapping[str, MetricsFile],
+                   repeat_files: Mapping[str, Sequence[MetricsFile]],
+                   rows: Sequence[TableRow]) -> list[str]:
+    """"<path> (missing)" per absent file, "<path> (lacks ...)" per file without some values."""
+    missing = [f"{_shown(f.path)} ({f.problem})" for reps in repeat_files.values() for f in reps
+               if f.data is None]
+    n_keys = len(_cell_keys(table))
     for variant, file in files.items():
         if file.data is None:
-            missing.append(f"{file.path} ({file.problem})")
+            missing.append(f"{_shown(file.path)} ({file.problem})")
             continue
         lacking: dict[str | None, list[str]] = {}
         for r in rows:
@@ -208,153 +236,51 @@ def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 if absent:
                     lacking.setdefault(r.region, []).extend(absent)
         if lacking:
-            n_keys = len(_cell_keys(table))
             parts = []
             for region, keys in lacking.items():
                 what = "all metrics" if len(keys) == n_keys else ", ".join(keys)
                 parts.append(f"{region}: {what}" if region else what)
-            missing.append(f"{file.path} (lacks {'; '.join(parts)})")
+            missing.append(f"{_shown(file.path)} (lacks {'; '.join(parts)})")
+    return missing
+
+
+def _profile_warning(files: Mapping[str, MetricsFile]) -> list[str]:
     profiles = sorted({str(f.data["profile"]) for f in files.values()
                        if f.data is not None and f.data.get("profile") is not None})
-    if len(profiles) > 1:
-        notes = (*notes, "Warning: the metrics files come from different profiles ("
-                 + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable.")
-    title = (f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
-             ) + (f": {table.caption}" if table.caption else "")
-    return Table(id=table.id, title=title, protocol=table.protocol, metrics=table.metrics,
-                 decimals=table.decimals, columns=table.columns, rows=tuple(rows),
-                 regions=tuple(regions), sequences=table.sequences, missing=tuple(missing),
-                 notes=tuple(notes) + ((table.legend,) if table.legend else ()))
+    if len(profiles) <= 1:
+        return []
+    return ["Warning: the metrics files come from different profiles ("
+            + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable."]
 
 
-# ------------------------------------------------------------------------------------------
-# Rendering
-# ------------------------------------------------------------------------------------------
-def _fmt(value: float | None, decimals: int) -> str:
-    return DASH if value is None else f"{value:.{decimals}f}"
+def _title(table: PaperTable) -> str:
+    name = f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
+    return name + (f": {table.caption}" if table.caption else "")
 
 
-def _value_text(cell: Cell, decimals: int, show_paper: bool) -> str:
-    text = _fmt(cell.reproduced, decimals)
-    if cell.reproduced is not None and cell.interval is not None:
-        text += f" [{_fmt(cell.interval[0], decimals)}, {_fmt(cell.interval[1], decimals)}]"
-    if show_paper and cell.paper is not None:
-        text += f" (paper {_fmt(cell.paper, decimals)})"
-    return text
+def build_table(table: PaperTable, metrics: Mapping[str, Any],
+                labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
+                notes: Sequence[str] = (),
+                replicates: Mapping[str, Sequence[str]] | None = None) -> Table:
+    """Build one table from the paper's rows and the reproduced metrics.
 
-
-def _paper_only_text(cell: Cell, decimals: int) -> str:
-    return DASH if cell.paper is None else f"(paper {_fmt(cell.paper, decimals)})"
-
-
-def _column_text(name: str, value: Any) -> str:
-    if isinstance(value, bool):
-        return "✓" if value else ""
-    if value is None:
-        return "-"
-    return str(value).replace("x", "×") if name == "resolution" else str(value)
-
-
-def _escape(text: str) -> str:
-    return text.replace("|", "\\|")
-
-
-def _header(table: Table, metric: str) -> str:
-    if table.protocol == "benchmark" and metric in _BENCHMARK_HEADERS:
-        return _BENCHMARK_HEADERS[metric]
-    return METRIC_HEADERS.get(metric, metric)
-
-
-def _reproduced_by(row: TableRow) -> str:
-    if row.variant is None:
-        return "not reproduced"
-    label = f"`{row.variant}`"
-    if row.variant_label and row.variant_label != row.variant:
-        label += f" {row.variant_label}"
-    return label + (" (no metrics)" if row.status == "missing" else "")
-
-
-def _odometry_cells(table: Table, row: TableRow) -> list[str]:
-    out = []
-    d = table.decimals
-    for seq in table.sequences:
-        mean, std = row.cells[f"{seq}/ate_mean"], row.cells[f"{seq}/ate_std"]
-        paper = ("" if mean.paper is None else
-                 f"paper {_fmt(mean.paper, d)} ± {_fmt(std.paper, d)}")
-        if row.variant is None:
-            out.append(f"({paper})" if paper else DASH)
-            continue
-        text = _fmt(mean.reproduced, d)
-        if mean.reproduced is not None:
-            text += f" ± {_fmt(std.reproduced, d)}"
-            if mean.interval is not None:
-                text += f" [{_fmt(mean.interval[0], d)}, {_fmt(mean.interval[1], d)}]"
-        out.append(text + (f" ({paper})" if paper else ""))
-    return out
-
-
-def _region_text(region: RegionInfo) -> str:
-    text = f"**{region.label}** (paper {region.paper_pixels_k:g}k, {region.paper_percent:.2f}%"
-    if region.pixels is not None:
-        percent = "" if region.percent is None else f", {region.percent:.2f}%"
-        text += f"; ours {region.pixels:,.0f} px{percent}"
-    return text + ")"
-
-
-def render_markdown(table: Table) -> str:
-    """The table as Markdown: a title, the table, and notes (cell format, missing metrics)."""
-    has_paper = any(c.paper is not None for r in table.rows for c in r.cells.values())
-    lines = [f"# {table.title}", ""]
-    head = (["Region"] if table.regions else []) + ["Method", "Reproduced by"]
-    head += [_COLUMN_HEADERS.get(c, c) for c in table.columns]
-    if table.sequences:
-        head += [f"Seq. {s} ATE (m)" for s in table.sequences]
-    else:
-        head += [_header(table, m) for m in table.metrics]
-    lines.append("| " + " | ".join(head) + " |")
-    lines.append("|" + "|".join("---" for _ in head) + "|")
-    region_info = {r.name: r for r in table.regions}
-    seen_regions: set[str] = set()
-    for row in table.rows:
-        cells: list[str] = []
-        if table.regions:
-            first = row.region not in seen_regions
-            seen_regions.add(row.region or "")
-            cells.append(_region_text(region_info[row.region]) if first and row.region in region_info else "")
-        label = row.label + (" †" if row.dagger else "")
-        label += " ‡" if row.note else ""
-        cells += [_escape(label), _escape(_reproduced_by(row))]
-        cells += [_escape(_column_text(c, row.columns.get(c))) for c in table.columns]
-        if table.sequences:
-            cells += _odometry_cells(table, row)
-        else:
-            for metric in table.metrics:
-                cell = row.cells[metric]
-                cells.append(_paper_only_text(cell, table.decimals) if row.variant is None
-                             else _value_text(cell, table.decimals, has_paper))
-        lines.append("| " + " | ".join(cells) + " |")
-    lines.append("")
-    cell_format = "reproduced [95% interval]" + (" (paper value)" if has_paper else "")
-    lines.append(f"Cells: {cell_format}; {DASH} where the reproduced value is not available. "
-                 f"Reproduced numbers: `results/metrics/{table.protocol}/<variant>.json`.")
-    for row in table.rows:
-        if row.note:
-            lines.append(f"\n‡ {row.label}: {row.note}.")
-    for note in table.notes:
-        lines.append(f"\n{note}")
-    if table.missing:
-        lines.append("\nMissing metrics (their rows show " + DASH + "):")
-        lines += [f"- `{m}`" for m in table.missing]
-    return "\n".join(lines) + "\n"
-
-
-def table_filename(table_id: str) -> str:
-    """``table_1.md`` ... ``table_6.md`` for Tables I-VI; ``table_<id>.md`` for the others."""
-    return f"table_{_ROMAN_TO_NUMBER.get(table_id, table_id)}.md"
-
-
-def write_table(table: Table, tables_dir: str | Path) -> Path:
-    return atomic_write_text(Path(tables_dir) / table_filename(table.id), render_markdown(table))
+    ``metrics``: variant -> MetricsFile | parsed JSON dict | None (a variant absent from the
+    mapping counts as missing). ``labels``: variant -> params.yaml label (the honest name of our
+    re-implementation). ``include_paper_only``: keep the rows of other methods (paper values only).
+    ``replicates``: variant -> the variants repeating it with other seeds (their metrics in
+    ``metrics`` too); their cells get the mean ± std over seeds.
+    """
+    files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
+    repeat_files = {v: [_as_metrics_file(r, table.protocol, metrics.get(r)) for r in reps]
+                    for v, reps in (replicates or {}).items() if v in files}
+    rows = _build_rows(table, files, repeat_files, labels or {}, include_paper_only)
+    all_notes = (*notes, *_profile_warning(files), *((table.legend,) if table.legend else ()))
+    return Table(id=table.id, title=_title(table), protocol=table.protocol,
+                 metrics=table.metrics, decimals=table.decimals, columns=table.columns,
+                 rows=tuple(rows), regions=tuple(_build_regions(table, files)),
+                 sequences=table.sequences,
+                 missing=tuple(_missing_notes(table, files, repeat_files, rows)),
+                 notes=tuple(all_notes))
 
 
 # ------------------------------------------------------------------------------------------
@@ -363,23 +289,40 @@ def write_table(table: Table, tables_dir: str | Path) -> Path:
 def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  labels: Mapping[str, str] | None = None,
                  table_ids: Iterable[str] | None = None,
-                 notes: Sequence[str] = ()) -> list[Table]:
-    """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``."""
+                 notes: Sequence[str] = (),
+                 replicates: Mapping[str, Sequence[str]] | None = None) -> list[Table]:
+    """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
+    as in :func:`build_table` (params.yaml's ``pipeline.replicates``)."""
+    replicates = replicates or {}
     paper = paper or load_paper_numbers()
     ids = list(table_ids) if table_ids is not None else list(paper.tables)
     tables = []
     for table_id in ids:
         spec = paper.table(table_id)
-        files = load_protocol(results_dir, spec.protocol, spec.variants())
-        tables.append(build_table(spec, files, labels, notes=notes))
+        own = spec.variants()
+        repeats = {v: list(replicates[v]) for v in own if v in replicates}
+        files = load_protocol(results_dir, spec.protocol,
+                              own + [r for reps in repeats.values() for r in reps])
+        extra = protocol_notes(spec.protocol, [files[v] for v in own])
+        tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
+                                  replicates=repeats))
     return tables
 
 
-def write_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
-                 labels: Mapping[str, str] | None = None,
-                 table_ids: Iterable[str] | None = None,
-                 notes: Sequence[str] = ()) -> list[Path]:
-    """Build and write every table to ``<results_dir>/tables/table_<n>.md``."""
-    tables_dir = Path(results_dir) / "tables"
-    return [write_table(t, tables_dir)
-            for t in build_tables(results_dir, paper, labels, table_ids, notes)]
+def protocol_notes(protocol: str, files: Iterable[MetricsFile]) -> list[str]:
+    """What a reader must know about where our numbers come from, per protocol: Table II's
+    split (ours: ``val_selection_cropped``; the paper's: the server's withheld test set) and
+    Table VI's object classes (the Cityscapes labelIds the evaluation's JSON records)."""
+    if protocol == "benchmark":
+        return ["Ours: KITTI depth benchmark `val_selection_cropped` (its test ground truth is "
+                "withheld); the paper's: the benchmark server's test set."]
+    if protocol == "cityscapes":
+        ids = sorted({tuple(f.data["object_label_ids"]) for f in files
+                      if f.data is not None and isinstance(f.data.get("object_label_ids"), list)})
+        if not ids:
+            return ["Objects: the Cityscapes object labelIds are recorded in the metrics files "
+                    "(none available)."]
+        text = "; ".join(", ".join(str(i) for i in group) for group in ids)
+        return [f"Objects: Cityscapes labelIds {text} (as the evaluation JSON records); "
+                "background: every other pixel with ground truth."]
+    return []
