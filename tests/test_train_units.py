@@ -182,6 +182,15 @@ def test_image_depth_errors_median_scaling_and_range():
     assert image_depth_errors(torch.zeros(1, 4, 6), pred, True, crop=False) is None
 
 
+def test_stereo_validation_applies_monodepth2s_depth_factor():
+    """A Monodepth2-convention stereo model (baseline 0.1) predicts depth / 5.4: validation scales
+    it by 5.4 before comparing, unscaled (no median scaling), as the evaluation does."""
+    gt = torch.full((1, 4, 6), 10.8)
+    pred = torch.full((1, 4, 6), 2.0)  # 10.8 / 5.4
+    assert image_depth_errors(gt, pred, False, crop=False, depth_scale=5.4)["abs_rel"] == pytest.approx(0.0)
+    assert image_depth_errors(gt, pred, False, crop=False)["abs_rel"] == pytest.approx(1 - 2.0 / 10.8)
+
+
 def test_image_depth_errors_follow_the_evaluators_eigen_rules():
     """On 100x100: the Garg/Eigen crop keeps rows 40:99 and columns 3:96 (int(0.40810811 * 100)
     ...); the range is open at 80 m (the evaluator's ``gt < max_depth``); the prediction is

@@ -304,9 +304,12 @@ class _Run:
                       "steps (warm-up)")
 
     def _validate(self) -> dict[str, float]:
+        from dipe.evaluate.eigen import depth_scale_factor
+
         cfg = self.cfg
         return validate(self.module, self.val_loader, self.ctx.device,
                         median_scaling=cfg.method.supervision == "mono",
+                        depth_scale=depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline),
                         min_depth=cfg.evaluate.min_depth, max_depth=cfg.evaluate.max_depth,
                         crop=cfg.method.dataset != "cityscapes", total=len(self.val_loader), progress=self.ctx.is_main)
 

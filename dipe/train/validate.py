@@ -40,10 +40,11 @@ def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scaling: bool,
                        min_depth: float = 1e-3, max_depth: float = 80.0,
-                       crop: bool = True) -> dict[str, float] | None:
+                       crop: bool = True, depth_scale: float = 1.0) -> dict[str, float] | None:
     """Metrics of one image by the evaluator's Eigen rules: ``depth_gt`` (H0,W0) metres (0 =
-    none), ``pred`` (H,W) depth at network resolution (resized here). None when the image has no
-    valid ground truth."""
+    none), ``pred`` (H,W) depth at network resolution (resized here), multiplied by the model's
+    fixed ``depth_scale`` first (:func:`dipe.evaluate.eigen.depth_scale_factor`: 5.4 for
+    Monodepth2-convention stereo). None when the image has no valid ground truth."""
     from dipe.evaluate.eigen import median_ratio, resize_prediction, scale_and_clamp, valid_mask
     from dipe.metrics import depth_errors
 
@@ -52,7 +53,7 @@ def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scalin
     valid = valid_mask(gt, min_depth, max_depth, crop=crop)
     if not valid.any():
         return None
-    g, p = gt[valid], depth[valid].astype(np.float64)
+    g, p = gt[valid], depth[valid].astype(np.float64) * depth_scale
     scale = median_ratio(g, p) if median_scaling else 1.0
     return depth_errors(g, scale_and_clamp(p, scale, min_depth, max_depth))
 
@@ -60,7 +61,7 @@ def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scalin
 @torch.no_grad()
 def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.device, *,
              median_scaling: bool, min_depth: float = 1e-3, max_depth: float = 80.0,
-             crop: bool = True, total: int | None = None,
+             crop: bool = True, depth_scale: float = 1.0, total: int | None = None,
              progress: bool = True) -> dict[str, float]:
     """Mean depth metrics over ``batches`` (collated validation items with ``"depth_gt"``, list or
     (B,1,H0,W0)), or the mean objective ``"loss"`` where items have no ``"depth_gt"``.
@@ -84,7 +85,7 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
             pred = module.depth.predict_depth(batch["color_aug"][:, 0])
             for b in range(n):
                 errors = image_depth_errors(batch["depth_gt"][b], pred[b], median_scaling,
-                                            min_depth, max_depth, crop)
+                                            min_depth, max_depth, crop, depth_scale)
                 if errors is None:
                     continue
                 images += 1
