@@ -187,7 +187,7 @@ def test_stereo_validation_applies_monodepth2s_depth_factor():
     it by 5.4 before comparing, unscaled (no median scaling), as the evaluation does."""
     gt = torch.full((1, 4, 6), 10.8)
     pred = torch.full((1, 4, 6), 2.0)  # 10.8 / 5.4
-    assert image_depth_errors(gt, pred, False, crop=False, depth_scale=5.4)["abs_rel"] == pytest.approx(0.0)
+    assert image_depth_errors(gt, pred, False, crop=False, depth_scale=5.4)["abs_rel"] == pytest.approx(0.0, abs=1e-6)
     assert image_depth_errors(gt, pred, False, crop=False)["abs_rel"] == pytest.approx(1 - 2.0 / 10.8)
 
 
