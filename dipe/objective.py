@@ -56,7 +56,7 @@ import torch.nn.functional as F
 
 from dipe import geometry, masks
 from dipe.config import MASK_NAMES, PHOTOMETRIC_NORMALISATIONS
-from dipe.photometric import photometric_error
+from dipe.photometric import TargetStatistics, photometric_error, target_statistics
 
 if TYPE_CHECKING:  # only for type hints; the objective reads the config by attribute
     from dipe.config import MethodConfig
@@ -153,13 +153,14 @@ class Warped(NamedTuple):
 
 def warp_sources(target: torch.Tensor, sources: torch.Tensor, disparity: torch.Tensor,
                  transforms: torch.Tensor, K: torch.Tensor, min_depth: float, max_depth: float,
-                 alpha: float) -> Warped:
+                 alpha: float, stats: Optional[TargetStatistics] = None) -> Warped:
     """Warp every source into the target and compare: one backprojection, one projection, one
     sampling and one photometric error for all sources (stacked into the batch dimension).
 
     ``target`` (B,3,h,w), ``sources`` (B,S,3,h,w), ``disparity`` (B,1,h,w) sigmoid output at the
     target's size, ``transforms`` (B,S,4,4) ``T_{t->s}``, ``K`` (B,4,4) pixel intrinsics of this
-    level -> :class:`Warped`.
+    level; ``stats``: the target's SSIM statistics (:func:`dipe.photometric.target_statistics`),
+    computed here when not given -> :class:`Warped`.
     """
     batch, num_sources, channels, height, width = sources.shape
     if disparity.shape[-2:] != (height, width) or target.shape[-2:] != (height, width):
@@ -174,19 +175,27 @@ def warp_sources(target: torch.Tensor, sources: torch.Tensor, disparity: torch.T
     proj = geometry.project(stacked_points, stacked_K, stacked_T, height, width)
     stacked_sources = sources.transpose(0, 1).reshape(num_sources * batch, channels, height, width)
     warped = geometry.sample(stacked_sources, proj.grid)
-    errors = photometric_error(warped, target.repeat(num_sources, 1, 1, 1), alpha)
+    if stats is None:
+        stats = target_statistics(target)
+    errors = photometric_error(warped, target.repeat(num_sources, 1, 1, 1), alpha,
+                               stats.repeat(num_sources))
     errors = errors.reshape(num_sources, batch, height, width).transpose(0, 1)
     grid = proj.grid.reshape(num_sources, batch, height, width, 2).transpose(0, 1)
     return Warped(errors=errors, grid=grid)
 
 
 @torch.no_grad()
-def identity_errors(target: torch.Tensor, sources: torch.Tensor, alpha: float) -> torch.Tensor:
+def identity_errors(target: torch.Tensor, sources: torch.Tensor, alpha: float,
+                    stats: Optional[TargetStatistics] = None) -> torch.Tensor:
     """``PE(I_s, I_t)`` of the unwarped sources: target (B,3,h,w), sources (B,S,3,h,w) ->
-    (B,S,h,w), detached (they do not depend on the networks)."""
+    (B,S,h,w), detached (they do not depend on the networks); ``stats`` as for
+    :func:`warp_sources`."""
     batch, num_sources, channels, height, width = sources.shape
     stacked = sources.transpose(0, 1).reshape(num_sources * batch, channels, height, width)
-    errors = photometric_error(stacked, target.repeat(num_sources, 1, 1, 1), alpha)
+    if stats is None:
+        stats = target_statistics(target)
+    errors = photometric_error(stacked, target.repeat(num_sources, 1, 1, 1), alpha,
+                               stats.repeat(num_sources))
     return errors.reshape(num_sources, batch, height, width).transpose(0, 1)
 
 
@@ -339,20 +348,22 @@ class DiPEObjective:
         full_shape = tuple(target[0].shape[-2:])
         stacked_T = torch.stack([transforms[sid] for sid in ids], dim=1)  # (B,S,4,4)
         need_identity = "auto" in self.masks or self.monodepth2
-        levels: dict[int, tuple[torch.Tensor, torch.Tensor, Optional[torch.Tensor]]] = {}
+        levels: dict[int, tuple[torch.Tensor, torch.Tensor, Optional[torch.Tensor],
+                                TargetStatistics]] = {}
         terms: dict[str, torch.Tensor] = {}
         photometric_total = smoothness_total = None
         out_errors = out_mask = None
         for r in range(self.num_scales):
             level = 0 if self.scheme == "full_resolution" else r
-            if level not in levels:  # the stacked sources, K and identity errors of a level
+            if level not in levels:  # what a pyramid level's scales share: computed once
                 level_sources = torch.stack([sources[sid][level] for sid in ids], dim=1)
                 height, width = target[level].shape[-2:]
                 K_level = geometry.intrinsics_for_scale(K, full_shape[0], full_shape[1], height, width)
-                identity = (identity_errors(target[level], level_sources, self.alpha)
+                stats = target_statistics(target[level].detach())
+                identity = (identity_errors(target[level], level_sources, self.alpha, stats)
                             if need_identity else None)
-                levels[level] = (level_sources, K_level, identity)
-            level_sources, K_level, identity = levels[level]
+                levels[level] = (level_sources, K_level, identity, stats)
+            level_sources, K_level, identity, stats = levels[level]
             disp = disparities[r]
             if level != r:
                 disp = F.interpolate(disp, size=full_shape, mode="bilinear", align_corners=False)
@@ -360,7 +371,7 @@ class DiPEObjective:
                 raise ValueError(f"scale {r}: disparity {tuple(disp.shape)} does not match the "
                                  f"target image {tuple(target[level].shape)} at pyramid level {level}")
             warped = warp_sources(target[level], level_sources, disp, stacked_T, K_level,
-                                  self.min_depth, self.max_depth, self.alpha)
+                                  self.min_depth, self.max_depth, self.alpha, stats)
             mask = combine_masks(warped.errors, warped.grid, identity, self.masks,
                                  self.outlier_lower, self.outlier_upper, outlier_enabled,
                                  outlier_stats=r == 0, generator=self.generator)

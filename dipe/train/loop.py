@@ -431,28 +431,35 @@ class _Run:
 
 
 class _Window:
-    """Running means of the logged training values between two curve points."""
+    """Running means of the logged training values between two curve points.
+
+    Values are summed as detached tensors on their device; the host reads them (one sync) only
+    when a curve point is written (:meth:`means`), not at every step."""
 
     def __init__(self) -> None:
-        self.sums: dict[str, float] = {}
+        self.sums: dict[str, torch.Tensor] = {}
         self.count = 0
         self.steps = 0
         self.samples = 0
         self.seconds = 0.0
 
     def add(self, output: Any, samples: int, seconds: float) -> None:
-        values = {"train/loss": float(output.loss.detach())}
-        values.update({f"train/{_flat(k)}": float(v) for k, v in output.terms.items()})
-        values.update({f"mask/{_flat(k)}": float(v) for k, v in (output.mask_fraction or {}).items()})
+        values = {"train/loss": output.loss.detach()}
+        values.update({f"train/{_flat(k)}": v.detach() for k, v in output.terms.items()})
+        values.update({f"mask/{_flat(k)}": v.detach()
+                       for k, v in (output.mask_fraction or {}).items()})
         for key, value in values.items():
-            self.sums[key] = self.sums.get(key, 0.0) + value
+            value = torch.as_tensor(value, dtype=torch.float64)
+            self.sums[key] = self.sums[key] + value if key in self.sums else value
         self.count += 1
         self.steps += 1
         self.samples += samples
         self.seconds += seconds
 
     def means(self) -> dict[str, float]:
-        out = {k: v / max(1, self.count) for k, v in self.sums.items()}
+        keys = list(self.sums)
+        totals = torch.stack([self.sums[k].to("cpu") for k in keys]).tolist() if keys else []
+        out = {k: v / max(1, self.count) for k, v in zip(keys, totals)}
         out["train/samples_per_second"] = self.samples / self.seconds if self.seconds else 0.0
         return out
 
