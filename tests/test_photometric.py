@@ -82,3 +82,47 @@ def test_photometric_error_rejects_bad_input():
         photometric_error(torch.rand(1, 3, 4, 4), torch.rand(1, 3, 4, 5))
     with pytest.raises(ValueError, match="alpha"):
         photometric_error(torch.rand(1, 3, 4, 4), torch.rand(1, 3, 4, 4), alpha=1.5)
+
+
+def _reference_ssim(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """The un-optimised form: five avg_pool2d calls on the reflection-padded pair."""
+    import torch.nn.functional as F
+
+    xp, yp = F.pad(x, (1, 1, 1, 1), mode="reflect"), F.pad(y, (1, 1, 1, 1), mode="reflect")
+    mx, my = F.avg_pool2d(xp, 3, 1), F.avg_pool2d(yp, 3, 1)
+    vx = F.avg_pool2d(xp * xp, 3, 1) - mx * mx
+    vy = F.avg_pool2d(yp * yp, 3, 1) - my * my
+    cxy = F.avg_pool2d(xp * yp, 3, 1) - mx * my
+    s = (2 * mx * my + C1) * (2 * cxy + C2) / ((mx * mx + my * my + C1) * (vx + vy + C2))
+    return torch.clamp((1 - s) / 2, 0, 1)
+
+
+def test_box_mean_and_shared_target_statistics_equal_the_unoptimised_form():
+    """The separable box mean (and its hand-written backward) and the shared target statistics
+    change nothing beyond float rounding: values and gradients against avg_pool2d."""
+    import torch.nn.functional as F
+
+    from dipe.photometric import box_mean3, target_statistics
+
+    torch.manual_seed(3)
+    a = torch.rand(2, 3, 9, 11, dtype=torch.float64, requires_grad=True)
+    g = torch.rand(2, 3, 7, 9, dtype=torch.float64)
+    fast = box_mean3(a)
+    assert torch.allclose(fast, F.avg_pool2d(a, 3, 1), rtol=1e-12, atol=1e-14)
+    (grad_fast,) = torch.autograd.grad((fast * g).sum(), a)
+    (grad_ref,) = torch.autograd.grad((F.avg_pool2d(a, 3, 1) * g).sum(), a)
+    assert torch.allclose(grad_fast, grad_ref, rtol=1e-12, atol=1e-14)
+    assert torch.autograd.gradcheck(box_mean3, (a[:1, :1, :5, :6].detach().requires_grad_(),))
+    x = torch.rand(4, 3, 16, 20, dtype=torch.float64, requires_grad=True)
+    y = torch.rand(4, 3, 16, 20, dtype=torch.float64)
+    ref = _reference_ssim(x, y)
+    (gr,) = torch.autograd.grad(ref.sum(), x)
+    for out in (ssim(x, y), ssim(x, y, target_statistics(y))):
+        assert torch.allclose(out, ref, rtol=1e-10, atol=1e-12)
+        (gx,) = torch.autograd.grad(out.sum(), x)
+        assert torch.allclose(gx, gr, rtol=1e-8, atol=1e-10)
+    x, y = x.detach().float().requires_grad_(), y.float()  # float32: equal up to rounding
+    ref = _reference_ssim(x, y)
+    pe_ref = 0.85 * ref.mean(1, keepdim=True) + 0.15 * (x - y).abs().mean(1, keepdim=True)
+    pe = photometric_error(x, y, 0.85, target_statistics(y))
+    assert (pe.sum() - pe_ref.sum()).abs() / pe_ref.sum() < 1e-6
