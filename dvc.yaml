@@ -35,7 +35,7 @@ stages:
   train:
     foreach: ${variants}
     do:
-      cmd: python -m dipe train --variant ${key} --restart
+      cmd: python -m dipe train --variant ${key} --restart-if-changed
       deps:
         - data/prepared/${profile}.json
         - dipe/train

@@ -59,7 +59,7 @@ def _cfg(variant: str, world: Path, out: Path, *extra: str):
                        PARAMS)
 
 
-def _checkpoint(cfg, epoch: int = 1, kind: str = "best") -> Path:
+def _checkpoint(cfg, epoch: int = 1, kind: str = "last") -> Path:
     """Untrained networks of the variant, saved as the trainer saves them."""
     from dipe.config import to_dict
     from dipe.io import atomic_torch_save
@@ -88,7 +88,7 @@ def test_eigen_and_regions_for_a_monocular_variant(world, out):
     on_disk = _read(cfg, "eigen")
     assert on_disk["metrics"] == pytest.approx(eigen["metrics"])
     assert on_disk["label"] == "DiPE" and on_disk["profile"] == "smoke"
-    assert on_disk["checkpoint"]["epoch"] == 1 and on_disk["checkpoint"]["kind"] == "best"
+    assert on_disk["checkpoint"]["epoch"] == 1 and on_disk["checkpoint"]["kind"] == "last"
     assert set(on_disk["intervals"]) == set(on_disk["metrics"])
     n_test = len((world / "splits" / "eigen" / "test_files.txt").read_text().splitlines())
     assert on_disk["num_images"] + len(on_disk["images_without_gt"]) == n_test

@@ -183,6 +183,34 @@ def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world
     assert json.loads((run / "done.json").read_text())["resumed_from_epoch"] == 1
 
 
+def test_restart_if_changed_keeps_a_matching_run_and_retrains_a_stale_one(smoke_world, tmp_path,
+                                                                          monkeypatch):
+    """What the pipeline's train stages use: a finished run of the same config and code is kept;
+    other code (the fingerprint) or another config discards it; without the flag another config is
+    a conflict."""
+    import dipe.train.state as run_state
+
+    one = ["train.epochs=1", "train.steps_per_epoch=1"]
+    run = _run_dir(tmp_path, "dipe")
+    assert cli_main(_args("dipe", smoke_world, tmp_path, *one)) == 0
+    done = json.loads((run / "done.json").read_text())
+    assert done["code"] == run_state.code_fingerprint(load_config("dipe", "smoke", params_path=PARAMS))
+    mtime = (run / "done.json").stat().st_mtime_ns
+
+    assert cli_main([*_args("dipe", smoke_world, tmp_path, *one), "--restart-if-changed"]) == 0
+    assert (run / "done.json").stat().st_mtime_ns == mtime  # same config and code: kept
+
+    monkeypatch.setattr(run_state, "code_fingerprint", lambda cfg: "other code")
+    assert cli_main([*_args("dipe", smoke_world, tmp_path, *one), "--restart-if-changed"]) == 0
+    assert json.loads((run / "done.json").read_text())["code"] == "other code"  # retrained
+    monkeypatch.undo()
+
+    other = [*one, "train.seed=5"]
+    assert cli_main(_args("dipe", smoke_world, tmp_path, *other)) == 1  # a conflict without the flag
+    assert cli_main([*_args("dipe", smoke_world, tmp_path, *other), "--restart-if-changed"]) == 0
+    assert json.loads((run / "done.json").read_text())["config"]["train"]["seed"] == 5
+
+
 def test_corrupt_last_checkpoint_met_when_resuming_is_one_line_exit_2(smoke_world, tmp_path,
                                                                      capsys):
     run = _run_dir(tmp_path, "dipe")

@@ -20,10 +20,12 @@ def check_datasets(cfg: Any) -> dict[str, int]:
 
     Returns ``{"<dataset>/<split>": number of samples}``.
     """
-    folders = {"kitti_eigen_zhou": "kitti_raw", "kitti_benchmark": "kitti_raw",
+    folders = {"kitti_eigen_zhou": "kitti_raw", "kitti_eigen_full": "kitti_raw", "kitti_benchmark": "kitti_raw",
                "kitti_odometry": "kitti_odometry", "cityscapes": "cityscapes"}
     counts: dict[str, int] = {}
     for dataset, splits in SPLIT_FILES.items():
+        if dataset == "kitti_eigen_full" and cfg.data.stereo_train_split != "eigen_full":
+            continue  # only Monodepth2-S on the paper profile trains on it
         folder = cfg.data_path(folders[dataset])
         if not folder.is_dir():
             raise dataset_missing(folders[dataset], folder, cfg.data.synthetic, cfg.profile)

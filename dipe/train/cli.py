@@ -15,6 +15,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
     parser.add_argument("--restart", action="store_true",
                         help="discard what the run folder holds and train from scratch")
+    parser.add_argument("--restart-if-changed", action="store_true",
+                        help="discard the run folder only if it holds a run of another configuration "
+                             "or other code; otherwise resume or skip it (what `dvc repro` uses)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -23,7 +26,7 @@ def main(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.variant, args.profile, args.overrides, args.params)
     try:
-        result = train(cfg, restart=args.restart)
+        result = train(cfg, restart=args.restart, restart_if_changed=args.restart_if_changed)
     except (NonFiniteLossError, RunConflictError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

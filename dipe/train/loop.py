@@ -101,10 +101,13 @@ def train_variant(variant: str, profile: str | None = None, overrides: Sequence[
     return train(load_config(variant, profile, overrides, params_path), restart=restart)
 
 
-def train(cfg: Config, restart: bool = False) -> RunResult:
+def train(cfg: Config, restart: bool = False, restart_if_changed: bool = False) -> RunResult:
     """Train ``cfg``'s variant into ``cfg.run_dir``; resume a killed run, skip a finished one.
 
-    ``restart=True`` discards what the run folder holds first. Under ``torchrun`` this joins the
+    ``restart=True`` discards what the run folder holds first. ``restart_if_changed=True`` discards
+    it only when it was trained with another configuration or other code
+    (:func:`dipe.train.state.code_fingerprint`), and otherwise resumes or skips: what a pipeline
+    stage wants, since the stage reruns after a change but also after an interruption. Under ``torchrun`` this joins the
     process group; rank 0 logs, validates and writes. Raises :class:`RunConflictError` when the run
     folder holds a different configuration, :class:`NonFiniteLossError` when the loss turns NaN/Inf.
     """
@@ -114,7 +117,7 @@ def train(cfg: Config, restart: bool = False) -> RunResult:
              torch.backends.cudnn.deterministic, torch.backends.cudnn.benchmark)
     try:
         _configure_determinism(cfg, ctx)
-        return _Run(cfg, ctx).execute(restart)
+        return _Run(cfg, ctx).execute(restart, restart_if_changed)
     finally:
         torch.set_num_threads(saved[0])
         torch.use_deterministic_algorithms(saved[1], warn_only=saved[2])
@@ -208,7 +211,30 @@ class _Run:
         self.ctx.barrier()
 
     # ------------------------------------------------------------------ the run
-    def execute(self, restart: bool) -> RunResult:
+    def _stale(self) -> str | None:
+        """Why what the run folder holds is not this run (config or code), or None."""
+        for key in ("done", "last"):
+            if not self.paths[key].is_file():
+                continue
+            try:
+                stored = read_json(self.paths[key]) if key == "done" else load_checkpoint(self.paths[key])
+            except (CheckpointError, ValueError, OSError):
+                return f"{self.paths[key].name} cannot be read"
+            differences = run_state.config_differences(run_state.run_identity(stored.get("config", {})),
+                                                       self.identity)
+            if differences:
+                return f"its configuration differs ({'; '.join(differences[:3])})"
+            if stored.get("code") != run_state.code_fingerprint(self.cfg):
+                return "it was trained by other code (or on another synthetic world)"
+            return None
+        return None
+
+    def execute(self, restart: bool, restart_if_changed: bool = False) -> RunResult:
+        if restart_if_changed and not restart:
+            reason = self._stale()
+            if reason:
+                self._say(f"discarding the run folder: {reason}")
+                restart = True
         if restart:
             self._discard()
         if self.paths["done"].is_file():
@@ -426,7 +452,8 @@ class _Run:
             seconds=time.perf_counter() - self.started, resumed_from_epoch=resumed_from,
             replicas_in_sync=in_sync, replica_checksums=checksums)
         if self.ctx.is_main:
-            atomic_write_json(self.paths["done"], {**result.to_json(), "config": to_dict(cfg)})
+            atomic_write_json(self.paths["done"], {**result.to_json(), "config": to_dict(cfg),
+                                                   "code": run_state.code_fingerprint(cfg)})
             self._say(f"done in {result.seconds:.1f} s: best epoch {result.best_epoch} "
                       f"({result.selection_metric} {best.get('value', float('nan')):.4f})")
         self.ctx.barrier()

@@ -12,7 +12,9 @@ A checkpoint holds tensors and plain values only, so it loads with ``torch.load(
 
 from __future__ import annotations
 
+import hashlib
 import random
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -20,7 +22,8 @@ import torch
 
 from dipe.config import Config, to_dict
 
-__all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint"]
+__all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint",
+           "code_fingerprint"]
 
 # Settings that do not change what a run computes: a run is not retrained when only these differ.
 _NOT_IDENTITY = {
@@ -79,6 +82,31 @@ def run_identity(cfg: Config | Mapping[str, Any]) -> dict[str, Any]:
     return identity
 
 
+# Parts of the package that cannot change what a training run computes.
+_NOT_TRAINING_CODE = ("report", "predict", "synthetic")
+
+
+def code_fingerprint(cfg: Config) -> str:
+    """SHA-256 of what, besides the configuration, decides what a run computes: the package's
+    source (``dipe/**/*.py`` and its data files, less :data:`_NOT_TRAINING_CODE`) and, for a
+    synthetic world, its manifest (which hashes the generator's source and settings). A run folder
+    whose fingerprint differs was trained by other code (``train(..., restart_if_changed=True)``)."""
+    package = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*")):
+        relative = path.relative_to(package)
+        if (not path.is_file() or relative.parts[0] in _NOT_TRAINING_CODE or "__pycache__" in relative.parts
+                or path.suffix not in (".py", ".yaml", ".sha256")):
+            continue
+        digest.update(str(relative).encode() + b"\0" + path.read_bytes())
+    root = Path(cfg.data.root)
+    root = root if root.is_absolute() or cfg.base_dir is None else Path(cfg.base_dir) / root
+    manifest = root / "synthetic_manifest.json"
+    if cfg.data.synthetic and manifest.is_file():
+        digest.update(b"world\0" + manifest.read_bytes())
+    return digest.hexdigest()
+
+
 def config_differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = "") -> list[str]:
     """``["train.epochs: 2 -> 3", ...]``: the leaves where two nested dicts differ."""
     out = []
@@ -104,6 +132,7 @@ def make_checkpoint(*, epoch: int, step: int, nets: Mapping[str, torch.nn.Module
         "scheduler": dict(scheduler),
         "rng": capture_rng(),
         "config": to_dict(cfg),
+        "code": code_fingerprint(cfg),
         "val": {k: float(v) for k, v in val.items()},
         "best": dict(best),
         "world_size": int(world_size),
