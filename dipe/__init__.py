@@ -11,6 +11,7 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
   ``geometry`` (it writes the formats that ``dipe.data`` reads, without importing the readers).
 - ``dipe.evaluate`` (re-exported as ``dipe.metrics``): ``config``, ``io``, ``data``, ``nets``,
   ``geometry``.
+- ``dipe.pretrain``: ``config``, ``io``, ``data``, ``nets``, ``geometry``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
   import ``dipe.cli`` for the shared options.

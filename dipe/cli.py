@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "config": ("dipe.config_cli", "print the resolved configuration of a variant"),
     "synth": ("dipe.synthetic.cli", "generate the synthetic world in the real datasets' formats"),
     "data": ("dipe.data.cli", "dataset tools: split lists, ground-truth export, checks"),
+    "pretrain": ("dipe.pretrain.cli", "pretrain the encoder's shared start (segmentation)"),
     "train": ("dipe.train_cli", "train a variant from params.yaml"),
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),

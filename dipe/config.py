@@ -43,6 +43,7 @@ __all__ = [
     "SyntheticConfig",
     "TrainConfig",
     "EvaluateConfig",
+    "PretrainConfig",
     "MethodConfig",
     "PathsConfig",
     "Config",
@@ -97,6 +98,7 @@ class DataConfig:
     cityscapes: str = "cityscapes"  # leftImg8bit_sequence/, disparity/, camera/, gtFine/
     splits: str = "splits"  # <split>/{train,val,test}_files.txt
     motion_labels: str = "motion_labels"  # eigen/<index:03d>.png, the paper's encoding
+    truth: str = "truth"  # the synthetic world's dense truth (kitti_raw/<drive>.npz: semantic, depth)
     image_ext: Literal[".png", ".jpg"] = ".png"
     num_workers: int = _f(0, **_range(0))
 
@@ -232,6 +234,23 @@ class TrainConfig:
 
 
 # --------------------------------------------------------------------------------------------
+# Pretraining (dipe.pretrain): the encoder's neutral shared start for synthetic profiles
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PretrainConfig:
+    # semantic segmentation of the KITTI training split's left frames (the world's truth labels)
+    # at train.height x train.width; `python -m dipe pretrain` writes
+    # <paths.runs>/<profile>/pretrain/encoder.pt, which train.weights may name
+    steps: int = _f(300, **_range(1))
+    batch_size: int = _f(8, **_range(1))
+    learning_rate: float = _f(1e-3, **_range(0, lo_open=True))
+    flip: bool = True
+    seed: int = 0
+    val_max_samples: int = _f(40, **_range(1))  # validation frames for pixel accuracy / mean IoU
+    log_every: int = _f(20, **_range(1))
+
+
+# --------------------------------------------------------------------------------------------
 # Evaluation (dipe.evaluate)
 # --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
@@ -310,6 +329,7 @@ class ProfileConfig:
     synthetic: SyntheticConfig = field(default_factory=SyntheticConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
+    pretrain: PretrainConfig = field(default_factory=PretrainConfig)
 
 
 @dataclass(frozen=True)
@@ -325,6 +345,7 @@ class Config:
     method: MethodConfig
     paths: PathsConfig
     base_dir: str = "."  # the folder holding params.yaml; relative paths resolve against it
+    pretrain: PretrainConfig = field(default_factory=PretrainConfig)
 
     @property
     def run_dir(self) -> Path:
@@ -513,9 +534,9 @@ def resolve(
 
     profile_block = dict(profiles[profile] or {})
     for key in profile_block:
-        if key not in ("data", "synthetic", "train", "evaluate"):
+        if key not in ("data", "synthetic", "train", "evaluate", "pretrain"):
             raise ConfigError(f"unknown key {key!r} in profiles.{profile}"
-                              + _suggest(key, ("data", "synthetic", "train", "evaluate")))
+                              + _suggest(key, ("data", "synthetic", "train", "evaluate", "pretrain")))
     method = dict(params.get("method") or {})
     variant_block = dict(variants[variant] or {})
     train = dict(profile_block.get("train") or {})
@@ -534,10 +555,11 @@ def resolve(
         "synthetic": dict(profile_block.get("synthetic") or {}),
         "train": train,
         "evaluate": dict(profile_block.get("evaluate") or {}),
+        "pretrain": dict(profile_block.get("pretrain") or {}),
         "method": method,
         "paths": dict(params.get("paths") or {}),
     }
-    wheres = {k: f"profiles.{profile}.{k}" for k in ("data", "synthetic", "train", "evaluate")}
+    wheres = {k: f"profiles.{profile}.{k}" for k in ("data", "synthetic", "train", "evaluate", "pretrain")}
     wheres.update(method=f"method+variants.{variant}", paths="paths")
     for text in overrides:
         keys, value = parse_override(text)
@@ -549,7 +571,8 @@ def resolve(
         node[keys[-1]] = value
         wheres[keys[0]] = f"override {keys[0]}"
     classes = {"data": DataConfig, "synthetic": SyntheticConfig, "train": TrainConfig,
-               "evaluate": EvaluateConfig, "method": MethodConfig, "paths": PathsConfig}
+               "evaluate": EvaluateConfig, "pretrain": PretrainConfig, "method": MethodConfig,
+               "paths": PathsConfig}
     built = {name: _build(cls, sections[name], wheres[name]) for name, cls in classes.items()}
     if built["method"].dataset == "cityscapes":  # one place decides the Cityscapes input size
         t = built["train"]

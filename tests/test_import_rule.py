@@ -19,6 +19,7 @@ ALLOWED = {
     "metrics": {"evaluate"},
     "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics"},
     "report": {"evaluate"},
+    "pretrain": {"data", "nets", "geometry"},
 }
 ROUTERS = {"cli", "__main__", "config_cli", "train_cli"}  # command-line glue may import anything
 
