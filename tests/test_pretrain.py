@@ -104,3 +104,15 @@ def test_pretrain_trains_writes_an_encoder_that_the_nets_load(tmp_path):
         assert torch.equal(depth_state[key], value), key
     pose_conv1 = models.pose.encoder.conv1.weight
     assert torch.allclose(pose_conv1, state["conv1.weight"].repeat(1, 2, 1, 1) / 2)
+
+
+def test_cli_skips_a_profile_that_does_not_start_from_the_pretrained_file(tmp_path, capsys):
+    from dipe.cli import main as cli_main
+
+    runs = tmp_path / "runs"
+    assert cli_main(["pretrain", "--params", str(PARAMS), "--profile", "smoke", "--set",
+                     f"paths.runs={runs}", "--set", "train.weights=scratch"]) == 0
+    assert "nothing to pretrain" in capsys.readouterr().out
+    metrics = json.loads((runs / "smoke" / "pretrain" / "metrics.json").read_text())
+    assert metrics == {"skipped": True, "train_weights": "scratch"}
+    assert not (runs / "smoke" / "pretrain" / "encoder.pt").exists()

@@ -69,6 +69,9 @@ def main() -> None:
     parser.add_argument("--full-val-every", type=int, default=2, help="valall every k-th point")
     parser.add_argument("--out", required=True)
     parser.add_argument("--set", action="append", default=[], dest="overrides")
+    parser.add_argument("--save", action="store_true",
+                        help="write <run_dir>/checkpoints/last.pt at the end (for dipe evaluate "
+                             "--set evaluate.checkpoint=last)")
     args = parser.parse_args()
 
     cfg = load_config(args.variant, args.profile, args.overrides)
@@ -133,6 +136,15 @@ def main() -> None:
             if step >= args.steps:
                 break
         epoch += 1
+    if args.save:
+        from dipe.io import atomic_write_bytes
+        import io
+
+        buffer = io.BytesIO()
+        torch.save({"depth": module.depth.state_dict(), "pose": module.pose.state_dict(),
+                    "config": to_dict(cfg), "epoch": epoch, "step": step,
+                    "val": {"abs_rel": rows[-1]["val40_eval"]}}, buffer)
+        atomic_write_bytes(Path(cfg.run_dir) / "checkpoints" / "last.pt", buffer.getvalue())
 
 
 if __name__ == "__main__":

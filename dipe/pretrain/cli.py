@@ -1,8 +1,14 @@
-"""``python -m dipe pretrain``: the encoder's shared start for a profile (``dipe.pretrain``)."""
+"""``python -m dipe pretrain``: the encoder's shared start for a profile (``dipe.pretrain``).
+
+A profile whose ``train.weights`` does not name ``<paths.runs>/<profile>/pretrain/encoder.pt``
+(``paper``: ``imagenet``) has nothing to pretrain: the command then only writes ``metrics.json``
+saying so, so the pipeline stage runs under every profile.
+"""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from dipe.cli import add_common
 
@@ -13,9 +19,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from dipe.config import load_config
-    from dipe.pretrain.run import pretrain
+    from dipe.io import atomic_write_json
+    from dipe.pretrain.run import pretrain, pretrain_paths
 
     # the segmentation task reads the KITTI Eigen-Zhou split, whichever variant is default
     cfg = load_config("dipe", args.profile, args.overrides, args.params)
+    paths = pretrain_paths(cfg)
+    weights = cfg.train.weights
+    named = weights not in ("scratch", "imagenet") and (
+        Path(weights) if Path(weights).is_absolute() else Path(cfg.base_dir) / weights
+    ).resolve() == paths["encoder"].resolve()
+    if not named:
+        print(f"[pretrain {cfg.profile}] train.weights = {weights!r} does not name "
+              f"{paths['encoder']}: nothing to pretrain")
+        atomic_write_json(paths["metrics"], {"skipped": True, "train_weights": weights})
+        return 0
     pretrain(cfg)
     return 0
