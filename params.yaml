@@ -51,9 +51,17 @@ profiles:
       batch_size: 8
       batch_size_full_resolution: 8
       lr_milestones: [3]
-      weights: scratch
-      outlier_warmup_steps: 100
+      # the shared start: the encoder pretrained on the training split's semantic labels by the
+      # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
+      weights: runs/mini/pretrain/encoder.pt
+      outlier_warmup_steps: 0
+      # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
+      val_fraction: 1.0
       val_max_samples: 40
+    pretrain:
+      steps: 150
+      batch_size: 8
+      learning_rate: 1.0e-3
     evaluate:
       bootstrap_samples: 1000
       benchmark_scale_images: 60

@@ -31,7 +31,7 @@ def main(args: argparse.Namespace) -> int:
     cfg = load_config(args.variant, args.profile, args.overrides, args.params)
     out = {"profile": cfg.profile, "variant": cfg.variant, "run_dir": str(cfg.run_dir),
            "batch_size": cfg.batch_size}
-    for section in ("method", "train", "data", "evaluate", "synthetic", "paths"):
+    for section in ("method", "train", "pretrain", "data", "evaluate", "synthetic", "paths"):
         out[section] = to_dict(getattr(cfg, section))
     print(yaml.safe_dump(out, sort_keys=False), end="")
     return 0
