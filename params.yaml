@@ -54,7 +54,9 @@ profiles:
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
-      outlier_warmup_steps: 0
+      # still needed with the pretrained start: without it validation abs rel swung
+      # 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps (results/probes/p2_pretrained_warmup0.tsv)
+      outlier_warmup_steps: 100
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
       val_max_samples: 40
