@@ -58,9 +58,19 @@ profiles:
       batch_size: 8
       batch_size_full_resolution: 8
       lr_milestones: [3]
-      weights: scratch
+      # the shared start: the encoder pretrained on the training split's semantic labels by the
+      # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
+      weights: runs/mini/pretrain/encoder.pt
+      # still needed with the pretrained start: without it validation abs rel swung
+      # 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps (results/probes/p2_pretrained_warmup0.tsv)
       outlier_warmup_steps: 100
+      # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
+      val_fraction: 1.0
       val_max_samples: 40
+    pretrain:
+      steps: 150
+      batch_size: 8
+      learning_rate: 1.0e-3
     evaluate:
       bootstrap_samples: 1000
       benchmark_scale_images: 60

@@ -14,6 +14,7 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
   above.
 - ``dipe.evaluate``: ``config``, ``io``, ``data``, ``nets``, ``geometry``, ``metrics``.
 - ``dipe.predict`` (depth for your own images and videos): ``config``, ``io``, ``data``, ``nets``.
+- ``dipe.pretrain``: ``config``, ``io``, ``data``, ``nets``, ``geometry``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
   import ``dipe.cli`` for the shared options.

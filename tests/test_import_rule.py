@@ -20,6 +20,7 @@ ALLOWED = {
     "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics"},
     "report": {"evaluate"},
     "predict": {"data", "nets"},
+    "pretrain": {"data", "nets", "geometry"},
 }
 # parts that may not import even BASE: the rule's foundations and the pure metric functions
 STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set()}
