@@ -27,17 +27,40 @@ stages:
       - results/metrics/data/${profile}.json:
           cache: false
 
-  # One training per variant of params.yaml (`train@<variant>`): a new or changed variant retrains
-  # only itself. The run folder is not DVC-cached and not in git; --restart because DVC reruns a
-  # stage exactly when its code, data or parameters changed, so the old run is stale then.
-  # (An encoder-pretraining stage, if the recipe gets one, goes here; the train stages then list
-  # its output among their deps.)
+  # The shared start of every mini/smoke training (the paper profile's ImageNet stand-in): the
+  # ResNet18 encoder trained on semantic segmentation of the training split (no depth, pose,
+  # photometric loss, masks or multi-scale scheme: neutral to what the tables compare). Under a
+  # profile whose train.weights does not name its file (paper: imagenet) it only says so.
+  pretrain:
+    cmd: python -m dipe pretrain
+    deps:
+      - data/prepared/${profile}.json
+      - dipe/pretrain
+      - dipe/nets
+      - dipe/data
+      - dipe/config
+    params:
+      - profile
+      - profiles.${profile}.pretrain
+      - profiles.${profile}.train
+      - profiles.${profile}.data
+    outs:
+      - runs/${profile}/pretrain:
+          cache: false
+          persist: true
+
+  # One training per variant that pipeline.train lists (`train@<variant>`): a new or changed
+  # variant retrains only itself. The run folder is not DVC-cached and not in git.
+  # --restart-if-changed: DVC reruns a stage when its code, data or parameters changed (the run
+  # folder then holds a stale run, which is discarded: the checkpoints carry the code's
+  # fingerprint) and after an interruption (the same run: it resumes from its last checkpoint).
   train:
-    foreach: ${variants}
+    foreach: ${pipeline.train}
     do:
-      cmd: python -m dipe train --variant ${key} --restart-if-changed
+      cmd: python -m dipe train --variant ${item} --restart-if-changed
       deps:
         - data/prepared/${profile}.json
+        - runs/${profile}/pretrain
         - dipe/train
         - dipe/nets
         - dipe/data
@@ -45,29 +68,31 @@ stages:
         - dipe/masks.py
         - dipe/photometric.py
         - dipe/geometry.py
-        - dipe/config.py
+        - dipe/config
+        - dipe/evaluate/eigen.py  # validation follows the evaluator's Eigen rules
+        - dipe/metrics.py
       params:
         - profile
         - method
-        - variants.${key}
+        - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.data
       outs:
-        - runs/${profile}/${key}/checkpoints:
+        - runs/${profile}/${item}/checkpoints:
             cache: false
             persist: true
-        - runs/${profile}/${key}/snapshots:
+        - runs/${profile}/${item}/snapshots:
             cache: false
             persist: true
-        - runs/${profile}/${key}/done.json:
+        - runs/${profile}/${item}/done.json:
             cache: false
             persist: true
       metrics:
-        - runs/${profile}/${key}/dvclive/metrics.json:
+        - runs/${profile}/${item}/dvclive/metrics.json:
             cache: false
             persist: true
       plots:
-        - runs/${profile}/${key}/dvclive/plots/metrics:
+        - runs/${profile}/${item}/dvclive/plots/metrics:
             cache: false
             persist: true
             x: step

@@ -53,17 +53,20 @@ profiles:
     train:
       height: 64
       width: 192
+      # the whole pipeline (~27 trainings, their evaluation, data prep) fits an hour on 2 cores:
+      # 4 epochs x 32 steps per variant (README, "How mini starts")
       epochs: 4
-      steps_per_epoch: 60
+      steps_per_epoch: 32
       batch_size: 8
       batch_size_full_resolution: 8
       lr_milestones: [3]
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
-      # still needed with the pretrained start: without it validation abs rel swung
-      # 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps (results/probes/p2_pretrained_warmup0.tsv)
-      outlier_warmup_steps: 100
+      # the outlier mask switches on after the first epoch: with the pretrained start and no
+      # warm-up, validation abs rel swung 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps
+      # (results/probes/p2_pretrained_warmup0.tsv); the warm-up is a quarter of the run here
+      outlier_warmup_steps: 32
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
       val_max_samples: 40
@@ -141,6 +144,9 @@ variants:
   baseline2_outlier:    {multiscale: standard, label: "DiPE w/o Wt. m.s."}
   baseline2_weighted:   {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m."}
   dipe:                 {label: DiPE}
+  # seed replicates of the rows Tables III and IV hinge on (pipeline.replicates)
+  dipe_seed1:           {label: DiPE, train: {seed: 1}}
+  baseline2_weighted_seed1: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 1}}
   # the f-sweep (f = 0.25 is `dipe`)
   dipe_f1000:           {scale_factor: 1.0, label: "DiPE, f = 1.0"}
   dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
@@ -189,18 +195,27 @@ paths:
 # results/metrics/<protocol>/<variant>.json the tables read (dipe/report/paper_numbers.yaml maps
 # the paper's rows to variants). A new ablation: a variant above + its name in a list here.
 pipeline:
+  # the variants `dvc repro` trains (train@<variant>); every evaluated one must be here
+  train: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m,
+          baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
+          baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
+          baseline2_weighted, baseline2_weighted_seed1, dipe_f1000, dipe_f0500, dipe_f0125,
+          benchmark_dipe, benchmark_monodepth2, odom_dipe_2, odom_dipe_3, odom_dipe_5,
+          cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   evaluate:
-    eigen: [dipe, dorn, monodepth2_s, monodepth2_m,
+    eigen: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m,
             baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
             baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
-            baseline2_weighted, dipe_f1000, dipe_f0500, dipe_f0125]
+            baseline2_weighted, baseline2_weighted_seed1, dipe_f1000, dipe_f0500, dipe_f0125]
     benchmark: [benchmark_dipe, benchmark_monodepth2]
-    regions: [dipe, dorn, monodepth2_s, monodepth2_m, baseline2_weighted]
+    regions: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m, baseline2_weighted, baseline2_weighted_seed1]
     odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
     cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   # Seed replicates: variant -> variants that repeat it with another `train: {seed: N}`; the
   # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
   #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
-  #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in the `evaluate`
-  #   lists that hold dipe. Empty until the mini recipe settles its seeds (time budget).
-  replicates: {}
+  #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in `train` and in the
+  #   `evaluate` lists that hold dipe. Two seeds each on mini (the hour's budget).
+  replicates:
+    dipe: [dipe_seed1]
+    baseline2_weighted: [baseline2_weighted_seed1]

@@ -68,8 +68,10 @@ def smoke_repo(tmp_path_factory) -> Path:
     params["profile"] = "smoke"
     params["profiles"]["smoke"]["train"]["steps_per_epoch"] = 1
     params["variants"] = {k: v for k, v in params["variants"].items() if k in VARIANTS}
+    params["pipeline"]["train"] = [v for v in params["pipeline"]["train"] if v in VARIANTS]
     params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
                                       for p, names in params["pipeline"]["evaluate"].items()}
+    params["pipeline"]["replicates"] = {}
     _write_params(root, params)
     git = ["git", "-c", "user.name=dipe-test", "-c", "user.email=test@dipe.invalid"]
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
@@ -131,6 +133,7 @@ def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
     params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     params["variants"][NEW_VARIANT] = {"scale_factor": 0.75, "label": "DiPE, f = 0.75"}
+    params["pipeline"]["train"].append(NEW_VARIANT)
     params["pipeline"]["evaluate"]["eigen"].append(NEW_VARIANT)
     _write_params(smoke_repo, params)
     status = _dvc(smoke_repo, "status", "--json")

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from dipe.config import (PIPELINE_PROTOCOLS, ConfigError, load_params, pipeline_evaluations,
-                         pipeline_replicates)
+                         pipeline_replicates, pipeline_training)
 from dipe.report.paper import load_paper_numbers
 
 REPO = Path(__file__).resolve().parents[1]
@@ -60,15 +60,33 @@ def test_one_eval_stage_per_protocol_reading_its_list(dvc_stages):
 
 def test_train_stage_is_per_variant_and_reads_only_its_keys(dvc_stages):
     train = dvc_stages["train"]
-    assert train["foreach"] == "${variants}"
+    assert train["foreach"] == "${pipeline.train}"
     body = train["do"]
-    assert body["cmd"].startswith("python -m dipe train --variant ${key}")
-    assert set(body["params"]) == {"profile", "method", "variants.${key}",
+    assert body["cmd"].startswith("python -m dipe train --variant ${item} --restart-if-changed")
+    assert set(body["params"]) == {"profile", "method", "variants.${item}",
                                    "profiles.${profile}.train", "profiles.${profile}.data"}
+    assert "runs/${profile}/pretrain" in body["deps"]  # the shared start
     for out in body["outs"] + body["metrics"] + body["plots"]:
         (path, opts), = out.items()
-        assert path.startswith("runs/${profile}/${key}/")
+        assert path.startswith("runs/${profile}/${item}/")
         assert opts["cache"] is False and opts["persist"] is True
+
+
+def test_every_dependency_of_the_pipeline_exists(dvc_stages):
+    """A renamed module must not leave a stage depending on a path that is gone."""
+    for name, stage in dvc_stages.items():
+        body = stage.get("do", stage)
+        for dep in body.get("deps", []):
+            if dep.startswith(("dipe/", "notebooks/")):
+                assert (REPO / dep).exists(), f"{name}: {dep}"
+
+
+def test_every_evaluated_variant_is_trained_and_own_data_is_not(params):
+    from dipe.config import pipeline_training
+
+    trained = pipeline_training(params)
+    assert "own_folder" not in trained  # your own data is trained by hand
+    assert set(trained) == set(params["variants"]) - {"own_folder"}
 
 
 def test_notebook_stages_depend_on_the_metrics_they_read(dvc_stages):
@@ -102,12 +120,16 @@ def _with(params, **pipeline):
     ({"evaluate": {"eigen": ["dipe", "dipe"]}}, "listed twice: dipe"),
     ({"evalute": {}}, "unknown key 'evalute' in pipeline"),
     ({"replicates": {"dipe": ["nope"]}}, "pipeline.replicates.dipe: unknown variant 'nope'"),
+    ({"train": ["dipee"]}, "pipeline.train: unknown variant 'dipee'"),
+    ({"train": ["baseline1"], "evaluate": {"eigen": ["dipe"]}},
+     "pipeline.train: evaluated but not trained by the pipeline: dipe"),
     ({"replicates": {"dipe": ["baseline2"], "baseline2": ["baseline1"]}}, "already a base"),
 ])
 def test_bad_pipeline_entries_name_key_and_value(params, pipeline, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
         pipeline_evaluations(_with(params, **pipeline))
         pipeline_replicates(_with(params, **pipeline))
+        pipeline_training(_with(params, **pipeline))
 
 
 def test_load_params_names_the_file(params, tmp_path):

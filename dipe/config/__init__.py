@@ -14,7 +14,8 @@
 ``paths``
     where runs (checkpoints, logs) and results are written.
 ``pipeline``
-    what ``dvc repro`` runs beyond training every variant: ``evaluate`` maps each evaluation
+    what ``dvc repro`` runs: ``train`` lists the variants it trains (``dvc.yaml``'s
+    ``train@<variant>`` stages; checked by :func:`pipeline_training`); ``evaluate`` maps each evaluation
     protocol to the variants evaluated under it (read by ``dvc.yaml``'s ``eval_<protocol>``
     stages; checked by :func:`pipeline_evaluations`); ``replicates`` maps a variant to the
     variants that repeat it with other seeds (the tables show mean ± std over them; checked by
@@ -61,6 +62,7 @@ __all__ = [
     "load_params",
     "pipeline_evaluations",
     "pipeline_replicates",
+    "pipeline_training",
     "PIPELINE_PROTOCOLS",
     "resolve",
     "load_config",
@@ -300,13 +302,13 @@ class PretrainConfig:
     # semantic segmentation of the KITTI training split's left frames (the world's truth labels)
     # at train.height x train.width; `python -m dipe pretrain` writes
     # <paths.runs>/<profile>/pretrain/encoder.pt, which train.weights may name
-    steps: int = _f(300, **_range(1))
-    batch_size: int = _f(8, **_range(1))
-    learning_rate: float = _f(1e-3, **_range(0, lo_open=True))
+    steps: int = setting(300, **bounds(1))
+    batch_size: int = setting(8, **bounds(1))
+    learning_rate: float = setting(1e-3, **bounds(0, lo_open=True))
     flip: bool = True
     seed: int = 0
-    val_max_samples: int = _f(40, **_range(1))  # validation frames for pixel accuracy / mean IoU
-    log_every: int = _f(20, **_range(1))
+    val_max_samples: int = setting(40, **bounds(1))  # validation frames for pixel accuracy / mean IoU
+    log_every: int = setting(20, **bounds(1))
 
 
 # --------------------------------------------------------------------------------------------
@@ -580,6 +582,7 @@ def load_params(path: str | Path = "params.yaml") -> dict:
     try:
         pipeline_evaluations(params)
         pipeline_replicates(params)
+        pipeline_training(params)
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from None
     return params
@@ -608,9 +611,9 @@ def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
     if not isinstance(block, Mapping):
         raise ConfigError("pipeline: expected a mapping with the key 'evaluate'")
     for key in block:
-        if key not in ("evaluate", "replicates"):
+        if key not in ("train", "evaluate", "replicates"):
             raise ConfigError(f"unknown key {key!r} in pipeline"
-                              + _suggest(key, ("evaluate", "replicates")))
+                              + _suggest(key, ("train", "evaluate", "replicates")))
     evaluate = block.get("evaluate") or {}
     if not isinstance(evaluate, Mapping):
         raise ConfigError("pipeline.evaluate: expected a mapping protocol -> list of variants")
@@ -661,6 +664,34 @@ def pipeline_replicates(params: Mapping[str, Any]) -> dict[str, list[str]]:
             seen.add(name)
         out[str(base)] = list(names)
     return out
+
+
+def pipeline_training(params: Mapping[str, Any]) -> list[str]:
+    """``pipeline.train``: the variants ``dvc repro`` trains, each once. Every name must be a
+    variant, listed once; every variant that ``pipeline.evaluate`` or ``pipeline.replicates``
+    names must be trained. Variants outside it (``own_folder``: your own data) are trained by
+    hand. Errors name the key and the value."""
+    block = params.get("pipeline") or {}
+    names = block.get("train") if isinstance(block, Mapping) else None
+    if names is None:
+        return []
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ConfigError(f"pipeline.train: expected a list of variant names, got {names!r}")
+    known = list_variants(params)
+    for name in names:
+        if name not in known:
+            raise ConfigError(f"pipeline.train: unknown variant {name!r}" + _suggest(name, known))
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ConfigError("pipeline.train: variant(s) listed twice: " + ", ".join(repeated))
+    needed = {n for listed in pipeline_evaluations(params).values() for n in listed}
+    for base, reps in pipeline_replicates(params).items():
+        needed.update([base, *reps])
+    untrained = sorted(needed - set(names))
+    if untrained:
+        raise ConfigError("pipeline.train: evaluated but not trained by the pipeline: "
+                          + ", ".join(untrained) + " (add them to pipeline.train)")
+    return list(names)
 
 
 def resolve(
