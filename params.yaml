@@ -53,20 +53,20 @@ profiles:
     train:
       height: 64
       width: 192
-      # the whole pipeline (~27 trainings, their evaluation, data prep) fits an hour on 2 cores:
-      # 4 epochs x 32 steps per variant (README, "How mini starts")
-      epochs: 4
-      steps_per_epoch: 32
+      # the whole pipeline (28 trainings, their evaluation, data prep) fits an hour on 2 cores:
+      # 3 epochs x 24 steps per variant (README, "How mini starts")
+      epochs: 3
+      steps_per_epoch: 24
       batch_size: 8
       batch_size_full_resolution: 8
-      lr_milestones: [3]
+      lr_milestones: [2]
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
       # the outlier mask switches on after the first epoch: with the pretrained start and no
       # warm-up, validation abs rel swung 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps
-      # (results/probes/p2_pretrained_warmup0.tsv); the warm-up is a quarter of the run here
-      outlier_warmup_steps: 32
+      # (results/probes/p2_pretrained_warmup0.tsv); here the warm-up is the first epoch
+      outlier_warmup_steps: 24
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
       val_max_samples: 40
