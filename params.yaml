@@ -34,6 +34,7 @@ profiles:
       weights: scratch
       val_max_samples: 4
       log_every: 1
+    pretrain: {steps: 2, batch_size: 2, val_max_samples: 2, log_every: 1}
     evaluate:
       bootstrap_samples: 50
       benchmark_scale_images: 4
@@ -98,6 +99,7 @@ profiles:
       lr_milestones: [15, 18]
       lr_gamma: 0.2
       weights: imagenet
+    pretrain: {}  # nothing to pretrain: train.weights is imagenet (the stage says so)
     evaluate:
       bootstrap_samples: 1000
       benchmark_scale_images: 1000

@@ -73,9 +73,10 @@ tables = show_tables(["IV"])
 
 # %% [markdown]
 # ## What the numbers show
-# DiPE against DiPE without outlier masking and against Monodepth2-M, region by region. With one
-# seed per variant the 95 % interval over test images is the only spread shown; a difference
-# inside it is not a finding.
+# DiPE against DiPE without outlier masking and against Monodepth2-M, region by region. The 95 %
+# interval is over test images; where `pipeline.replicates` gives a row more seeds, the sentence
+# also says whether the difference of the seed means exceeds the seed spread (a difference inside
+# either is not a finding).
 
 # %%
 for region in ["background", "dynamic", "dissimilar", "similar", "slow"]:
