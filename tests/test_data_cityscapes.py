@@ -64,9 +64,15 @@ def test_cs_variants_use_the_authors_fixed_nominal_K(world):
 
 
 def test_the_synthetic_worlds_cameras_are_the_nominal_camera_within_their_variation():
+    import subprocess
+    import sys
+
     from dipe.data.cityscapes import NOMINAL_K_NORMALISED, crop_rows, read_camera_json
     from dipe.config import load_config
     from tests.data_fixtures import REPO
+    subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(REPO / "params.yaml"),
+                    "--profile", "smoke", "--quiet"], cwd=REPO, check=True,
+                   stdout=subprocess.DEVNULL)  # the smoke world (a complete one is skipped)
     cfg = load_config("cs_dipe", "smoke", params_path=REPO / "params.yaml")
     root = cfg.data_path("cityscapes")
     files = sorted(root.glob("camera/*/*/*_camera.json"))

@@ -237,6 +237,8 @@ class _Run:
                 restart = True
         if restart:
             self._discard()
+        if self.ctx.is_main:  # a run folder always has it (empty where no snapshot is due: dorn)
+            self.paths["snapshots"].mkdir(parents=True, exist_ok=True)
         if self.paths["done"].is_file():
             done = read_json(self.paths["done"])
             self._check_identity(done.get("config", {}), self.paths["done"])
