@@ -24,52 +24,24 @@ results_dir = None     # None: a temporary folder (smoke runs write nothing into
 import matplotlib
 
 matplotlib.use("Agg")
-from IPython.display import Image, Markdown, display
-
 from dipe.report import findings
-from dipe.report.curves import curves_figure, figure_png
+from dipe.report.notebook import show_curves, show_grid, show_tables
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
 print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
 
-
-def show_curves(table_ids, metric="val/abs_rel"):
-    variants, undefined = stage.table_variants(table_ids)
-    if undefined:
-        print("not in params.yaml (rows show —):", ", ".join(undefined))
-    fig, absent = curves_figure(stage.runs(variants), metric)
-    if fig is not None:
-        display(Image(data=figure_png(fig)))
-    if absent:
-        print("no curve yet (not trained under this profile):", ", ".join(absent))
-
-
-def show_tables(ids):
-    tables = stage.tables(ids)
-    for table in tables:
-        display(Markdown(stage.markdown(table)))
-    return {t.id: t for t in tables}
-
-
-def show_grid(variants, filename, **kwargs):
-    path = stage.qualitative(variants, filename, **kwargs)
-    if path is None:
-        print(f"{filename} not drawn: a variant of {variants} has no checkpoint yet")
-    else:
-        display(Image(filename=str(path)))
-
 # %% [markdown]
 # ## Validation curves
 
 # %%
-show_curves(["IV"])
+show_curves(stage, ["IV"])
 
 # %% [markdown]
 # ## Table IV (pixel amounts per region: the paper's and ours)
 
 # %%
-tables = show_tables(["IV"])
+tables = show_tables(stage, ["IV"])
 
 # %% [markdown]
 # ## What the numbers show
@@ -88,4 +60,4 @@ for region in ["background", "dynamic", "dissimilar", "similar", "slow"]:
 # The test images with the most pixels of dissimilarly moving objects (label 2).
 
 # %%
-show_grid(["baseline2", "monodepth2_m", "dipe"], "fig5_qualitative_moving.png", prefer_label=2)
+show_grid(stage, ["baseline2", "monodepth2_m", "dipe"], "fig5_qualitative_moving.png", prefer_label=2)
