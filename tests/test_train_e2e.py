@@ -90,7 +90,7 @@ def test_smoke_training_of_every_kind_of_variant(variant, smoke_world, tmp_path)
     assert math.isfinite(done["final_val"][metric])
     assert [s for s, _ in _curve(run, f"val/{metric}")] == [0, 1]  # before training, after epoch 1
     if sources is None:
-        assert not (run / "snapshots").exists()
+        assert not any((run / "snapshots").iterdir())  # the folder exists (a DVC out), empty
     else:
         names = sorted(p.name for p in (run / "snapshots").glob("*.npz"))
         assert names == ["pe_epoch000.npz", "pe_epoch001.npz"]
