@@ -246,9 +246,12 @@ stages:
       - notebooks/03_ablations.ipynb
       - dipe/report
       - results/metrics/eigen
+      - results/probes
       - runs/${profile}/dipe/snapshots
     params:
       - profile
+      - profiles.${profile}.train
+      - pipeline.replicates
     outs:
       - results/notebooks/03_ablations.ipynb:
           cache: false

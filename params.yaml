@@ -54,20 +54,23 @@ profiles:
     train:
       height: 64
       width: 192
-      # the whole pipeline (28 trainings, their evaluation, data prep) fits an hour on 2 cores:
-      # 3 epochs x 24 steps per variant (README, "How mini starts")
+      # the whole pipeline (29 trainings, their evaluation, data prep) fits an hour on 2 cores:
+      # 3 epochs x 24 steps per variant (README, "How mini starts and learns")
       epochs: 3
       steps_per_epoch: 24
       batch_size: 8
       batch_size_full_resolution: 8
       lr_milestones: [2]
+      # 72 steps need a larger rate than the paper's 1e-4 (with 1e-4 DiPE's validation abs rel
+      # moved 0.495 -> 0.485, the depth-supervised row stalled near 0.45); 1e-3 learned fastest on
+      # one seed and swung on another; 3e-4 is the rate whose seeds agreed (results/probes/,
+      # notebook 03, "How mini learns")
+      learning_rate: 3.0e-4
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
-      # the outlier mask switches on after the first epoch: with the pretrained start and no
-      # warm-up, validation abs rel swung 0.52 -> 0.63 -> 1.05 -> 0.69 over 120 steps
-      # (results/probes/p2_pretrained_warmup0.tsv); here the warm-up is the first epoch
-      outlier_warmup_steps: 24
+      # no outlier-mask warm-up (outlier_warmup_steps: 0, as the paper): at lr 3e-4 on the
+      # textured world, 3 seeds ended at mean 0.355 without and 0.361 with a 24-step warm-up
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
       val_max_samples: 40
@@ -148,9 +151,10 @@ variants:
   dipe:                 {label: DiPE}
   # seed replicates of the rows Tables III and IV hinge on (pipeline.replicates)
   dipe_seed1:           {label: DiPE, train: {seed: 1}}
+  dipe_seed2:           {label: DiPE, train: {seed: 2}}
   baseline2_weighted_seed1: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 1}}
-  # the f-sweep (f = 0.25 is `dipe`)
-  dipe_f1000:           {scale_factor: 1.0, label: "DiPE, f = 1.0"}
+  baseline2_weighted_seed2: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 2}}
+  # the f-sweep (f = 0.25 is `dipe`; f = 1.0, w_r = 1, is the standard scheme: baseline2_outlier)
   dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
   dipe_f0125:           {scale_factor: 0.125, label: "DiPE, f = 0.125"}
   # reference rows of Tables I and IV (our re-implementations, named honestly)
@@ -198,26 +202,27 @@ paths:
 # the paper's rows to variants). A new ablation: a variant above + its name in a list here.
 pipeline:
   # the variants `dvc repro` trains (train@<variant>); every evaluated one must be here
-  train: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m,
+  train: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
           baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
           baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
-          baseline2_weighted, baseline2_weighted_seed1, dipe_f1000, dipe_f0500, dipe_f0125,
+          baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2, dipe_f0500, dipe_f0125,
           benchmark_dipe, benchmark_monodepth2, odom_dipe_2, odom_dipe_3, odom_dipe_5,
           cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   evaluate:
-    eigen: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m,
+    eigen: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
             baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
             baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
-            baseline2_weighted, baseline2_weighted_seed1, dipe_f1000, dipe_f0500, dipe_f0125]
+            baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2, dipe_f0500, dipe_f0125]
     benchmark: [benchmark_dipe, benchmark_monodepth2]
-    regions: [dipe, dipe_seed1, dorn, monodepth2_s, monodepth2_m, baseline2_weighted, baseline2_weighted_seed1]
+    regions: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m, baseline2_weighted,
+              baseline2_weighted_seed1, baseline2_weighted_seed2]
     odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
     cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   # Seed replicates: variant -> variants that repeat it with another `train: {seed: N}`; the
   # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
   #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
   #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in `train` and in the
-  #   `evaluate` lists that hold dipe. Two seeds each on mini (the hour's budget).
+  #   `evaluate` lists that hold dipe. Three seeds each on mini (the hour's budget).
   replicates:
-    dipe: [dipe_seed1]
-    baseline2_weighted: [baseline2_weighted_seed1]
+    dipe: [dipe_seed1, dipe_seed2]
+    baseline2_weighted: [baseline2_weighted_seed1, baseline2_weighted_seed2]

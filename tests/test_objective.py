@@ -214,6 +214,17 @@ def test_weighted_scheme_weights_scales_by_f_to_the_r():
     assert standard.terms["photometric/1"].item() == pytest.approx(out.terms["photometric/1"].item())
 
 
+def test_weighted_scheme_with_f_one_is_the_standard_scheme():
+    """w_r = 1^r = 1: DiPE at f = 1.0 is "DiPE w/o Wt. m.s." (baseline2_outlier), which is why the
+    f-sweep's f = 1.0 row reads that variant instead of training the same objective twice."""
+    target, sources, disps, transforms, K = make_inputs(4)
+    weighted = DiPEObjective(method(multiscale="weighted", scale_factor=1.0))(target, sources, disps, transforms, K)
+    standard = DiPEObjective(method(multiscale="standard", scale_factor=0.25))(target, sources, disps, transforms, K)
+    assert weighted.loss.item() == pytest.approx(standard.loss.item(), rel=1e-6)
+    for g, e in zip(torch.autograd.grad(weighted.loss, disps), torch.autograd.grad(standard.loss, disps)):
+        assert torch.allclose(g, e, rtol=1e-5, atol=1e-8)
+
+
 def test_all_masked_sample_gives_finite_loss_and_no_photometric_gradient():
     """Sample 0 moves so far that every pixel leaves the source image (principled mask empty): it
     sends no photometric gradient; the authors' batch-wide count makes the term sample 1's own

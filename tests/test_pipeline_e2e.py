@@ -60,8 +60,8 @@ def _write_params(root: Path, params: dict) -> None:
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
     for name in _tracked_files():
-        if name.startswith("results/") or name == "dvc.lock":
-            continue  # the pipeline must produce its outputs itself
+        if (name.startswith("results/") and not name.startswith("results/probes/")) or name == "dvc.lock":
+            continue  # the pipeline must produce its outputs itself (the probes are an input)
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())

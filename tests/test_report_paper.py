@@ -4,6 +4,8 @@ variants."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import copy
 import re
 from pathlib import Path
@@ -273,8 +275,14 @@ def test_odometry_frames_match_the_pose_input(paper, params):
 def test_f_sweep_values_match_params(paper, params):
     table = paper.table("f_sweep")
     assert [r.extra["f"] for r in table.rows] == [1.0, 0.5, 0.25, 0.125]
+    dipe = resolve(params, "dipe").method
     for row in table.rows:
-        assert resolve(params, row.variant).method.scale_factor == row.extra["f"]
+        method = resolve(params, row.variant).method
+        # w_r = f^r; the standard scheme is f = 1 (f = 1.0 reads baseline2_outlier)
+        f = method.scale_factor if method.multiscale == "weighted" else 1.0
+        assert f == row.extra["f"], row.variant
+        same = {"multiscale": "weighted", "scale_factor": f, "label": dipe.label}
+        assert dataclasses.replace(method, **same) == dataclasses.replace(dipe, scale_factor=f), row.variant
         assert all(v is None for v in row.values.values())
 
 

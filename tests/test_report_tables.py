@@ -247,7 +247,7 @@ def test_table_ii_benchmark(tmp_path, paper):
 
 
 def test_f_sweep_has_no_paper_values(tmp_path, paper):
-    metrics = {v: eigen_json(v, seed=i) for i, v in enumerate(["dipe_f1000", "dipe", "dipe_f0125"])}
+    metrics = {v: eigen_json(v, seed=i) for i, v in enumerate(["baseline2_outlier", "dipe", "dipe_f0125"])}
     table = build_table(paper.table("f_sweep"), metrics)
     assert [r.columns["f"] for r in table.rows] == [1.0, 0.5, 0.25, 0.125]
     assert table.row(variant="dipe_f0500").status == "missing"

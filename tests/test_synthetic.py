@@ -6,6 +6,7 @@ to the rendered depth."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import re
@@ -193,6 +194,36 @@ def test_warping_reproduces_the_static_background_not_the_moving_objects(world):
           f"moving {stats['moving_median']:.4f}")
     assert stats["static_median"] < 0.015  # sensor noise, exposure drift and blur only
     assert stats["static_median"] < 0.5 * stats["moving_median"]
+
+
+def test_the_road_is_textured_at_training_resolution(tmp_path):
+    """A photometric loss learns nothing where the image is flat. In this world at mini's size
+    (416x128, resized to the 192x64 training size by the loader's own resize), the first world's
+    road had 35 % of its pixels within 2 grey levels of their neighbours and a median gradient of
+    2 levels, and mini's networks never learned the ground plane; with the asphalt's grit and
+    stains it is 7.5 % and 7 levels."""
+    from dipe.data.images import resize_image
+
+    syn = dataclasses.replace(TINY, kitti=dataclasses.replace(
+        TINY.kitti, width=416, height=128, dates=1, frames_per_drive=6, test_frames_per_drive=2))
+    root = tmp_path / "world"
+    generate(syn, DATA, root, workers=2, progress=False)
+    road_gradients = []
+    for npz in sorted((root / "truth" / "kitti_raw").glob("*.npz")):
+        truth = np.load(npz)
+        frames = sorted(root.glob(f"kitti_raw/*/{npz.stem}/image_02/data/*.png"))
+        assert len(frames) == len(truth["semantic"])
+        for path, semantic in zip(frames, truth["semantic"]):
+            grey = resize_image(cv2.imread(str(path), cv2.IMREAD_GRAYSCALE), 64, 192).astype(np.float32)
+            labels = cv2.resize(semantic, (192, 64), interpolation=cv2.INTER_NEAREST)
+            gradient = np.maximum(np.abs(np.diff(grey, axis=1))[:-1], np.abs(np.diff(grey, axis=0))[:, :-1])
+            road = labels[:-1, :-1] == 7  # Cityscapes labelId "road"
+            road_gradients.append(gradient[road])
+    g = np.concatenate(road_gradients)
+    assert g.size > 5000
+    print(f"road pixels within 2 grey levels of a neighbour: {np.mean(g < 2):.1%}, median {np.median(g):.1f}")
+    assert np.mean(g < 2) < 0.15
+    assert np.median(g) >= 4.0
 
 
 # -------------------------------------------------------------------------------- velodyne / GT

@@ -22,7 +22,8 @@ from dipe.train.logger import truncate_curves
 from dipe.train.sampling import epoch_indices, validation_indices
 from dipe.config import ConfigError
 from dipe.errors import CheckpointError
-from dipe.train.schedule import learning_rate, per_rank_batch, snapshot_epochs, steps_per_epoch
+from dipe.train.schedule import (learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
+                                 steps_per_epoch)
 from dipe.train.state import capture_rng, config_differences, restore_rng, run_identity
 from dipe.train.tasks import TrainingModule
 from dipe.train.validate import collate, image_depth_errors
@@ -39,6 +40,18 @@ def test_learning_rate_is_the_papers_multistep_schedule():
     assert rates[18:] == pytest.approx([4e-6] * 2)  # after epoch 18: / 25
     with pytest.raises(ValueError, match="epoch"):
         learning_rate(paper, -1)
+
+
+def test_step_learning_rate_ramps_linearly_then_follows_the_epochs():
+    cfg = TrainConfig(epochs=3, learning_rate=1e-3, lr_milestones=[2], lr_gamma=0.2, lr_warmup_steps=4)
+    ramp = [step_learning_rate(cfg, 0, k) for k in range(6)]
+    assert ramp == pytest.approx([2.5e-4, 5e-4, 7.5e-4, 1e-3, 1e-3, 1e-3])
+    assert step_learning_rate(cfg, 2, 50) == pytest.approx(2e-4)  # the milestone still applies
+    assert step_learning_rate(cfg, 2, 1) == pytest.approx(2e-4 * 2 / 4)  # warm-up scales any epoch
+    none = dataclasses.replace(cfg, lr_warmup_steps=0)
+    assert [step_learning_rate(none, 0, k) for k in range(3)] == [1e-3] * 3  # the authors' code
+    with pytest.raises(ValueError, match="step"):
+        step_learning_rate(cfg, 0, -1)
 
 
 def test_steps_per_epoch_one_pass_or_fixed():

@@ -30,9 +30,10 @@ from torch.utils.data import DataLoader, Subset
 
 from dipe import geometry
 from dipe.config import load_config, to_dict
+from dipe.data import batch_to_device
 from dipe.train.loop import _datasets, _seed_everything, _training_module, _weights_argument
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate
+from dipe.train.schedule import learning_rate, step_learning_rate
 from dipe.train.validate import collate, image_depth_errors
 
 
@@ -43,6 +44,7 @@ def _abs_rel(depth_net, loader, batch_stats: bool, cfg) -> tuple[float, dict[str
     lo, hi = cfg.method.min_depth, cfg.method.max_depth
     with torch.no_grad():
         for batch in loader:
+            batch = batch_to_device(batch, "cpu")
             image = batch["color_aug"][:, 0]
             disp = net(image)[0]
             depth = geometry.disp_to_depth(disp, lo, hi)[1]
@@ -124,6 +126,9 @@ def main() -> None:
                             generator=torch.Generator().manual_seed(
                                 derived_seed("loader", cfg.train.seed, epoch, 0)))
         for batch in loader:
+            batch = batch_to_device(batch, "cpu")
+            for group in optimizer.param_groups:
+                group["lr"] = step_learning_rate(cfg.train, epoch, step)
             output = module(batch, outlier_enabled=step >= cfg.train.outlier_warmup_steps)
             optimizer.zero_grad(set_to_none=True)
             output.loss.backward()

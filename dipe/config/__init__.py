@@ -260,6 +260,9 @@ class TrainConfig:
     lr_gamma: float = setting(0.2, **bounds(0, 1, lo_open=True))
     weights: str = "imagenet"  # imagenet | scratch | <path to a torchvision-layout state dict>
     outlier_warmup_steps: int = setting(0, **bounds(0))  # steps before the outlier mask switches on
+    # linear learning-rate warm-up over the first N optimisation steps (0: none, the authors'
+    # code); step k (0-based) uses learning_rate(epoch) * (k + 1) / N
+    lr_warmup_steps: int = setting(0, **bounds(0))
     val_fraction: float = setting(0.1, **bounds(0, 1, lo_open=True))  # the paper's 432 of 4,424
     val_max_samples: Optional[int] = setting(None, **bounds(1))
     seed: int = 0
@@ -600,6 +603,20 @@ def list_variants(params: Mapping[str, Any]) -> list[str]:
     return list((params.get("variants") or {}).keys())
 
 
+def _variant_list(names: Any, where: str, known: typing.Sequence[str]) -> list[str]:
+    """``names`` checked as a list of variant names from ``known``, each once;
+    errors name ``where`` (the params.yaml key) and the offending value."""
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ConfigError(f"{where}: expected a list of variant names, got {names!r}")
+    for name in names:
+        if name not in known:
+            raise ConfigError(f"{where}: unknown variant {name!r}" + _suggest(name, known))
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ConfigError(f"{where}: variant(s) listed twice: " + ", ".join(repeated))
+    return list(names)
+
+
 def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
     """``pipeline.evaluate`` of params.yaml: protocol -> the variants evaluated under it.
 
@@ -623,18 +640,7 @@ def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
         if protocol not in PIPELINE_PROTOCOLS:
             raise ConfigError(f"unknown protocol {protocol!r} in pipeline.evaluate"
                               + _suggest(str(protocol), PIPELINE_PROTOCOLS))
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            raise ConfigError(f"pipeline.evaluate.{protocol}: expected a list of variant names, "
-                              f"got {names!r}")
-        for name in names:
-            if name not in known:
-                raise ConfigError(f"pipeline.evaluate.{protocol}: unknown variant {name!r}"
-                                  + _suggest(name, known))
-        repeated = sorted({n for n in names if names.count(n) > 1})
-        if repeated:
-            raise ConfigError(f"pipeline.evaluate.{protocol}: variant(s) listed twice: "
-                              + ", ".join(repeated))
-        out[str(protocol)] = list(names)
+        out[str(protocol)] = _variant_list(names, f"pipeline.evaluate.{protocol}", known)
     return out
 
 
@@ -651,13 +657,7 @@ def pipeline_replicates(params: Mapping[str, Any]) -> dict[str, list[str]]:
     for base, names in block.items():
         if base not in known:
             raise ConfigError(f"pipeline.replicates: unknown variant {base!r}" + _suggest(str(base), known))
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            raise ConfigError(f"pipeline.replicates.{base}: expected a list of variant names, "
-                              f"got {names!r}")
-        for name in names:
-            if name not in known:
-                raise ConfigError(f"pipeline.replicates.{base}: unknown variant {name!r}"
-                                  + _suggest(name, known))
+        for name in _variant_list(names, f"pipeline.replicates.{base}", known):
             if name in seen or name in block or name == base:
                 raise ConfigError(f"pipeline.replicates.{base}: {name!r} is already a base or "
                                   "a replicate")
@@ -675,15 +675,7 @@ def pipeline_training(params: Mapping[str, Any]) -> list[str]:
     names = block.get("train") if isinstance(block, Mapping) else None
     if names is None:
         return []
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise ConfigError(f"pipeline.train: expected a list of variant names, got {names!r}")
-    known = list_variants(params)
-    for name in names:
-        if name not in known:
-            raise ConfigError(f"pipeline.train: unknown variant {name!r}" + _suggest(name, known))
-    repeated = sorted({n for n in names if names.count(n) > 1})
-    if repeated:
-        raise ConfigError("pipeline.train: variant(s) listed twice: " + ", ".join(repeated))
+    names = _variant_list(names, "pipeline.train", list_variants(params))
     needed = {n for listed in pipeline_evaluations(params).values() for n in listed}
     for base, reps in pipeline_replicates(params).items():
         needed.update([base, *reps])

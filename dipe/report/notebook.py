@@ -9,7 +9,7 @@ from typing import Any, Sequence
 
 from dipe.report.curves import curves_figure, figure_png
 
-__all__ = ["show_curves", "show_tables", "show_grid"]
+__all__ = ["show_curves", "show_replicate_curves", "show_tables", "show_grid"]
 
 
 def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel") -> None:
@@ -24,6 +24,24 @@ def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel
         display(Image(data=figure_png(fig)))
     if absent:
         print("no curve yet (not trained under this profile):", ", ".join(absent))
+
+
+def show_replicate_curves(stage: Any, metric: str = "val/abs_rel") -> None:
+    """The ``metric`` curves of each seed-replicated variant (``pipeline.replicates``) next to
+    its replicates: one figure per base variant."""
+    from IPython.display import Image, display
+
+    from dipe.config import pipeline_replicates
+
+    replicates = pipeline_replicates(stage.params)
+    if not replicates:
+        print("no seed replicates in params.yaml (pipeline.replicates)")
+    for base, names in replicates.items():
+        fig, absent = curves_figure(stage.runs([base, *names]), metric)
+        if fig is not None:
+            display(Image(data=figure_png(fig)))
+        if absent:
+            print("no curve yet (not trained under this profile):", ", ".join(absent))
 
 
 def show_tables(stage: Any, table_ids: Sequence[str]) -> dict[str, Any]:

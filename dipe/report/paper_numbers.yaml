@@ -300,7 +300,9 @@ extra_tables:
     decimals: 3
     columns: [f]
     rows:
-      - {label: "f = 1.0", f: 1.0, variant: dipe_f1000}
+      # w_r = 1 for every r is the standard scheme: DiPE at f = 1.0 is "DiPE w/o Wt. m.s."
+      # (tests/test_objective.py), so this row reads that variant instead of training it twice
+      - {label: "f = 1.0 (= DiPE w/o Wt. m.s.)", f: 1.0, variant: baseline2_outlier}
       - {label: "f = 0.5", f: 0.5, variant: dipe_f0500}
       - {label: "f = 0.25 (DiPE)", f: 0.25, variant: dipe}
       - {label: "f = 0.125", f: 0.125, variant: dipe_f0125}

@@ -156,7 +156,12 @@ class World:
         x, y, fp, d = g.x, g.y, g.fp, g.d
         a = nt.fbm(x[i], y[i], 0.12, 7, fp[i])
         patch = smoothstep(0.55, 0.62, nt.fbm(x[i] + 311.0, y[i], 0.05, 3, fp[i], octave0=8))
-        grey = (0.30 + 0.30 * (a - 0.5)) * (1.0 - 0.2 * patch)
+        # grit and tar stains at 0.7-6 cycles per metre: the texture a photometric loss sees on
+        # the road at training resolution (without them a third of the road's pixels at 192x64
+        # were within 2 grey levels of their neighbours, and mini never learned the ground plane)
+        grit = nt.fbm(x[i], y[i], 0.7, 4, fp[i], octave0=11)
+        stain = smoothstep(0.58, 0.7, nt.fbm(x[i] - 173.0, y[i] + 59.0, 0.35, 3, fp[i], octave0=5))
+        grey = (0.30 + 0.30 * (a - 0.5) + 0.45 * (grit - 0.5)) * (1.0 - 0.2 * patch) * (1.0 - 0.3 * stain)
         col = grey[:, None] * self.tint[None]
         sd, sad, fpi = g.s[i], g.ad[i], fp[i]
         mouth = g.mouth[i]

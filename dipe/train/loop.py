@@ -39,7 +39,7 @@ from dipe.train.distributed import DistContext, cpu_threads, init_distributed
 from dipe.train.guards import NonFiniteLossError, first_non_finite
 from dipe.train.logger import NullLogger, RunLogger
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate, per_rank_batch, snapshot_epochs, steps_per_epoch
+from dipe.train.schedule import learning_rate, per_rank_batch, step_learning_rate, snapshot_epochs, steps_per_epoch
 from dipe.train.snapshots import photometric_snapshot, save_snapshot
 from dipe.train.tasks import TrainingModule, build_training_module, to_device
 from dipe.train.validate import collate, validate
@@ -380,6 +380,12 @@ class _Run:
             outlier_enabled = self.step >= warmup
             if outlier_used and warmup > 0 and self.step == warmup:
                 self._say(f"outlier masking switches on at step {self.step + 1}")
+            if self.step < cfg.train.lr_warmup_steps:
+                for group in self.optimizer.param_groups:
+                    group["lr"] = step_learning_rate(cfg.train, epoch, self.step)
+            elif self.step == cfg.train.lr_warmup_steps:
+                for group in self.optimizer.param_groups:
+                    group["lr"] = lr
             batch = to_device(batch, ctx.device)
             output = self.network(batch, outlier_enabled=outlier_enabled)
             culprit = first_non_finite(output.loss, output.terms)
@@ -427,7 +433,8 @@ class _Run:
                 epoch=epoch + 1, step=self.step, nets=self.module.nets, optimizer=self.optimizer,
                 scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
                            "milestones": list(cfg.train.lr_milestones),
-                           "gamma": cfg.train.lr_gamma, "epoch": epoch + 1, "lr": lr},
+                           "gamma": cfg.train.lr_gamma, "warmup_steps": cfg.train.lr_warmup_steps,
+                           "epoch": epoch + 1, "lr": lr},
                 cfg=cfg, val=self.last_val, best=self.best, world_size=self.ctx.world_size)
             checkpoint["initial_val"] = dict(self.initial_val)
             atomic_write_bytes(self.paths["last"], _serialise(checkpoint))

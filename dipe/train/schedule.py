@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dipe.config import ConfigError, TrainConfig
 
-__all__ = ["learning_rate", "per_rank_batch", "steps_per_epoch", "snapshot_epochs"]
+__all__ = ["learning_rate", "step_learning_rate", "per_rank_batch", "steps_per_epoch", "snapshot_epochs"]
 
 
 def learning_rate(train: TrainConfig, epoch: int) -> float:
@@ -19,6 +19,17 @@ def learning_rate(train: TrainConfig, epoch: int) -> float:
         raise ValueError(f"epoch = {epoch}: must be >= 0")
     passed = sum(1 for m in train.lr_milestones if epoch >= m)
     return train.learning_rate * train.lr_gamma ** passed
+
+
+def step_learning_rate(train: TrainConfig, epoch: int, step: int) -> float:
+    """Learning rate of 0-based optimisation ``step`` (counted over the whole run) in ``epoch``:
+    :func:`learning_rate` of the epoch, times ``(step + 1) / lr_warmup_steps`` while ``step <
+    lr_warmup_steps`` (a linear warm-up; none when it is 0)."""
+    if step < 0:
+        raise ValueError(f"step = {step}: must be >= 0")
+    lr = learning_rate(train, epoch)
+    warmup = train.lr_warmup_steps
+    return lr * (step + 1) / warmup if step < warmup else lr
 
 
 def per_rank_batch(global_batch: int, world_size: int) -> int:

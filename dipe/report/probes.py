@@ -1,0 +1,95 @@
+"""The learning probes of ``results/probes/`` (written by ``tools/probe_learning.py``): short
+trainings that measured, every few steps, validation abs rel on the same weights, so that the
+``mini`` recipe is chosen from measurement. Each probe is ``<name>.json`` with its settings
+(variant, overrides) and rows ``{"step", "val40_eval", "valall_eval", "train_loss", ...}``."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from matplotlib.figure import Figure
+
+__all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown"]
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One probe: its file stem, variant, ``--set`` overrides and the (step, value) curve of
+    validation abs rel on the loop's validation subset (BatchNorm in eval mode)."""
+
+    name: str
+    variant: str
+    overrides: tuple[str, ...]
+    steps: tuple[int, ...]
+    abs_rel: tuple[float, ...]
+
+    @property
+    def final(self) -> float:
+        return self.abs_rel[-1]
+
+    @property
+    def peak(self) -> float:
+        """The worst value after step 0 (how far the curve swung up)."""
+        return max(self.abs_rel[1:]) if len(self.abs_rel) > 1 else self.abs_rel[0]
+
+
+def load_probe(path: str | Path) -> Probe:
+    """The probe in ``path`` (a ``tools/probe_learning.py`` JSON); a clear error otherwise."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+        rows = data["rows"]
+        steps = tuple(int(r["step"]) for r in rows)
+        values = tuple(float(r["val40_eval"]) for r in rows)
+        variant = str(data["variant"])
+        overrides = tuple(str(o) for o in data.get("overrides", []))
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise ValueError(f"{path}: not a probe written by tools/probe_learning.py ({err})") from None
+    if not rows or any(math.isnan(v) for v in values):
+        raise ValueError(f"{path}: a probe needs at least one finite val40_eval row")
+    return Probe(path.stem, variant, overrides, steps, values)
+
+
+def load_probes(folder: str | Path, names: Sequence[str]) -> list[Probe]:
+    """The probes ``<folder>/<name>.json`` in the order of ``names``; missing ones are an error
+    naming the file."""
+    folder = Path(folder)
+    missing = [n for n in names if not (folder / f"{n}.json").is_file()]
+    if missing:
+        raise FileNotFoundError(f"{folder}: no probe file(s) " + ", ".join(f"{n}.json" for n in missing))
+    return [load_probe(folder / f"{n}.json") for n in names]
+
+
+def probes_figure(groups: dict[str, Sequence[Probe]], labels: dict[str, str] | None = None) -> Figure:
+    """One panel per group (title -> probes), one line per probe (``labels[name]`` or its name):
+    validation abs rel against the training step."""
+    labels = labels or {}
+    fig = Figure(figsize=(4.2 * len(groups), 3.4), layout="constrained")
+    axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    for ax, (title, probes) in zip(axes, groups.items()):
+        for probe in probes:
+            ax.plot(probe.steps, probe.abs_rel, marker="o", markersize=3,
+                    label=labels.get(probe.name, probe.name))
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("training step")
+        ax.set_ylabel("validation abs rel (40 samples)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def probes_markdown(probes: Sequence[Probe], labels: dict[str, str] | None = None) -> str:
+    """A Markdown table: probe, variant, settings, abs rel at the start, the worst after it and
+    at the end."""
+    labels = labels or {}
+    lines = ["| probe | variant | settings | start | worst after start | end (step) |",
+             "|---|---|---|---|---|---|"]
+    for p in probes:
+        settings = ", ".join(o for o in p.overrides if not o.startswith("data.root=")) or "the profile's"
+        lines.append(f"| {labels.get(p.name, p.name)} | `{p.variant}` | {settings} | {p.abs_rel[0]:.3f} "
+                     f"| {p.peak:.3f} | {p.final:.3f} ({p.steps[-1]}) |")
+    return "\n".join(lines)
