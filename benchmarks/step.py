@@ -145,14 +145,15 @@ def objective_backward(module: Any, batch: Any, device: Any, repeats: int) -> di
     return watch.summary()["objective_backward"]
 
 
-def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], cached: Any, device: Any,
+def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], raw: Any, cached: Any, device: Any,
                 repeats: int) -> dict:
     """Interleaved, so that a change of load on a shared machine hits all three alike:
 
-    - ``networks_fwd_bwd``: the networks' own forward + backward on ``cached`` (surrogate loss);
+    - ``networks_fwd_bwd``: the networks' own forward + backward on ``cached`` (``raw`` on the
+      device, surrogate loss);
     - ``real_loader`` / ``cached_batch``: whole steps as ``dipe.train.loop`` runs them (next batch,
       to the device, ``module(batch)``, zero_grad, backward, Adam step) with the real loader / on
-      the one cached batch.
+      the one loader batch ``raw`` (uint8 on the host, as the loader hands it over).
     """
     def networks():
         module.zero_grad(set_to_none=True)
@@ -166,7 +167,7 @@ def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], cached: Any,
         optimizer.step()
 
     runs = {"networks_fwd_bwd": networks, "real_loader": lambda: step(next(stream)),
-            "cached_batch": lambda: step(cached)}
+            "cached_batch": lambda: step(raw)}
     watch = Stopwatch(device)
     for i in range(repeats + 1):
         for name, fn in runs.items():
@@ -201,7 +202,7 @@ def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool
         "loader_image_dtype": str(raw["color_aug"].dtype),
     }
     if whole:
-        whole_timings = whole_steps(module, optimizer, stream, cached, device, 2 * repeats)
+        whole_timings = whole_steps(module, optimizer, stream, raw, cached, device, 2 * repeats)
         nets, real, on_cache = (whole_timings[k] for k in ("networks_fwd_bwd", "real_loader", "cached_batch"))
         real_s, cached_s, nets_s = (median(t, clock) for t in (real, on_cache, nets))
         row["whole_step"] = {
