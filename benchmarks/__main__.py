@@ -34,6 +34,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--quick", action="store_true", help="tiny sizes, 2 repeats (a smoke check)")
     parser.add_argument("--out", default=str(REPO / "results" / "benchmarks"), help="output folder")
     parser.add_argument("--device", default="cpu", help="cpu or cuda[:N] (step, objective, efficiency)")
+    parser.add_argument("--profile", default="mini",
+                        help="the params.yaml profile whose synthetic world `step` reads (default mini)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
     parser.add_argument("--threads", type=int, default=1,
                         help="torch CPU threads (default 1: the tables then show CPU time, robust to "
@@ -62,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
 
         torch.set_num_threads(args.threads)
     settings = Settings(out=Path(args.out), quick=args.quick, device=args.device, repeats=args.repeats,
-                        threads=args.threads)
+                        threads=args.threads, profile=args.profile)
     for name in args.names or DEFAULT:
         module = importlib.import_module(f"benchmarks.{MODULES[name]}")
         before = os.getloadavg()

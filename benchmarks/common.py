@@ -30,6 +30,7 @@ class Settings:
     device: str = "cpu"
     repeats: int = 5
     threads: int = 1
+    profile: str = "mini"  # the world ``step`` reads batches from (smoke: the tests)
 
     def reps(self, normal: int | None = None) -> int:
         return 2 if self.quick else (normal or self.repeats)

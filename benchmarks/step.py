@@ -2,7 +2,7 @@
 
 Per multi-scale scheme (standard, full_resolution, weighted; DiPE's masks, the outlier mask on) at
 the ``mini`` size (192x64, batch 8) and the paper's size (640x192, a small batch on the CPU), on
-batches of the ``mini`` synthetic world (``data/synthetic/mini``; at 640x192 its 416x128 frames are
+batches of the ``mini`` synthetic world (``data/synthetic/mini``; ``--profile smoke``: the smoke world, for the tests; at 640x192 its 416x128 frames are
 upsampled by the loader, which costs the same as downsampling KITTI's).
 
 Phases of one step, each timed with a device sync at its boundaries, medians over repeated steps:
@@ -44,9 +44,10 @@ def sizes(settings: Settings) -> list[dict[str, int]]:
     return [{"height": 64, "width": 192, "batch": 8}, {"height": 192, "width": 640, "batch": large_batch}]
 
 
-def config_for(scheme: str, height: int, width: int, batch: int) -> Any:
+def config_for(scheme: str, height: int, width: int, batch: int, profile: str = "mini") -> Any:
     return mini_config(f"method.multiscale={scheme}", f"train.height={height}", f"train.width={width}",
-                       f"train.batch_size={batch}", f"train.batch_size_full_resolution={batch}")
+                       f"train.batch_size={batch}", f"train.batch_size_full_resolution={batch}",
+                       profile=profile)
 
 
 def build(cfg: Any, device: Any) -> tuple[Any, Any]:
@@ -180,7 +181,7 @@ def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], raw: Any, ca
 
 def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool) -> dict:
     """One scheme at one size: phases, objective backward and share, optionally the whole step."""
-    cfg = config_for(scheme, size["height"], size["width"], size["batch"])
+    cfg = config_for(scheme, size["height"], size["width"], size["batch"], settings.profile)
     device, clock = settings.device, settings.clock
     module, optimizer = build(cfg, device)
     stream = batches(cfg, device)

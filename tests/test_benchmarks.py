@@ -22,6 +22,23 @@ def _run(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)
 
 
+def test_quick_step_on_the_smoke_world_reports_the_whole_step(tmp_path):
+    """Every phase and the whole-step comparison run (on the smoke world: CI has no mini world)."""
+    subprocess.run([sys.executable, "-m", "dipe", "synth", "--profile", "smoke", "--quiet"], cwd=REPO,
+                   check=True, stdout=subprocess.DEVNULL,
+                   env={**os.environ, "PYTHONPATH": str(REPO)})
+    proc = _run("--quick", "--profile", "smoke", "step", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads((tmp_path / "step.json").read_text())["rows"]
+    assert [r["scheme"] for r in rows][:3] == ["standard", "full_resolution", "weighted"]
+    for row in rows:
+        assert 0 < row["objective_share"] < 1 and row["compute_step_s"] > 0
+    whole = [r["whole_step"] for r in rows if "whole_step" in r]
+    assert len(whole) == 1
+    assert whole[0]["ratio_to_networks"] == pytest.approx(whole[0]["real_loader_s"] / whole[0]["networks_fwd_bwd_s"])
+    assert "whole weighted step" in proc.stdout
+
+
 def test_quick_eval_and_pipeline_write_valid_json(tmp_path):
     proc = _run("--quick", "eval", "pipeline", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr

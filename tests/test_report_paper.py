@@ -4,9 +4,8 @@ variants."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import copy
+import dataclasses
 import re
 from pathlib import Path
 
