@@ -12,13 +12,10 @@ from dipe.report.curves import curves_figure, figure_png
 __all__ = ["show_curves", "show_replicate_curves", "show_tables", "show_grid"]
 
 
-def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel") -> None:
-    """The ``metric`` curves (dvclive) of every variant the tables ``table_ids`` name."""
+def _display_curves(stage: Any, variants: Sequence[str], metric: str) -> None:
+    """One figure of the ``metric`` curves of ``variants``; names the runs without one."""
     from IPython.display import Image, display
 
-    variants, undefined = stage.table_variants(table_ids)
-    if undefined:
-        print("not in params.yaml (rows show —):", ", ".join(undefined))
     fig, absent = curves_figure(stage.runs(variants), metric)
     if fig is not None:
         display(Image(data=figure_png(fig)))
@@ -26,22 +23,24 @@ def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel
         print("no curve yet (not trained under this profile):", ", ".join(absent))
 
 
+def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel") -> None:
+    """The ``metric`` curves (dvclive) of every variant the tables ``table_ids`` name."""
+    variants, undefined = stage.table_variants(table_ids)
+    if undefined:
+        print("not in params.yaml (rows show —):", ", ".join(undefined))
+    _display_curves(stage, variants, metric)
+
+
 def show_replicate_curves(stage: Any, metric: str = "val/abs_rel") -> None:
     """The ``metric`` curves of each seed-replicated variant (``pipeline.replicates``) next to
     its replicates: one figure per base variant."""
-    from IPython.display import Image, display
-
     from dipe.config import pipeline_replicates
 
     replicates = pipeline_replicates(stage.params)
     if not replicates:
         print("no seed replicates in params.yaml (pipeline.replicates)")
     for base, names in replicates.items():
-        fig, absent = curves_figure(stage.runs([base, *names]), metric)
-        if fig is not None:
-            display(Image(data=figure_png(fig)))
-        if absent:
-            print("no curve yet (not trained under this profile):", ", ".join(absent))
+        _display_curves(stage, [base, *names], metric)
 
 
 def show_tables(stage: Any, table_ids: Sequence[str]) -> dict[str, Any]:
