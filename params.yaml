@@ -54,18 +54,23 @@ profiles:
     train:
       height: 64
       width: 192
-      # the whole pipeline (29 trainings, their evaluation, data prep) fits an hour on 2 cores:
-      # 3 epochs x 24 steps per variant (README, "How mini starts and learns")
-      epochs: 3
-      steps_per_epoch: 24
+      # the whole pipeline (31 trainings, their evaluation, data prep) fits an hour on 2 cores:
+      # 72 steps per variant, validated every 12 (6 epochs x 12 steps; README, "How mini starts
+      # and learns")
+      epochs: 6
+      steps_per_epoch: 12
       batch_size: 8
       batch_size_full_resolution: 8
-      lr_milestones: [2]
+      # the last 24 steps at lr x 0.2: the curve settles (no swing after the drop)
+      lr_milestones: [4]
       # 72 steps need a larger rate than the paper's 1e-4 (with 1e-4 DiPE's validation abs rel
-      # moved 0.495 -> 0.485, the depth-supervised row stalled near 0.45); 1e-3 learned fastest on
-      # one seed and swung on another; 3e-4 is the rate whose seeds agreed (results/probes/,
-      # notebook 03, "How mini learns")
-      learning_rate: 3.0e-4
+      # moved 0.495 -> 0.485, the depth-supervised row stalled near 0.45); 1e-3 and 3e-4 swung on
+      # one seed in three (3e-4, 3 epochs x 24 steps: 0.33 / 0.60 / 0.29); 2e-4 is the rate whose
+      # seeds agreed (0.308 / 0.308 / 0.298 there; results/probes/, notebook 03, "How mini learns")
+      learning_rate: 2.0e-4
+      # one thread per training, so that `./run.sh repro` runs two trainings at once on 2 cores
+      # (1.3x the throughput of one training on both) with the numbers `dvc repro` gives
+      cpu_threads: 1
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
@@ -154,6 +159,8 @@ variants:
   dipe_seed2:           {label: DiPE, train: {seed: 2}}
   baseline2_weighted_seed1: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 1}}
   baseline2_weighted_seed2: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 2}}
+  baseline2_seed1:      {multiscale: standard, masks: [principled, auto, min_reprojection], label: Baseline II, train: {seed: 1}}
+  baseline2_seed2:      {multiscale: standard, masks: [principled, auto, min_reprojection], label: Baseline II, train: {seed: 2}}
   # the f-sweep (f = 0.25 is `dipe`; f = 1.0, w_r = 1, is the standard scheme: baseline2_outlier)
   dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
   dipe_f0125:           {scale_factor: 0.125, label: "DiPE, f = 0.125"}
@@ -204,15 +211,16 @@ pipeline:
   # the variants `dvc repro` trains (train@<variant>); every evaluated one must be here
   train: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
           baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
-          baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
-          baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2, dipe_f0500, dipe_f0125,
-          benchmark_dipe, benchmark_monodepth2, odom_dipe_2, odom_dipe_3, odom_dipe_5,
+          baseline2, baseline2_seed1, baseline2_seed2, baseline2_fullres, baseline2_fullres_outlier,
+          baseline2_outlier, baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2,
+          dipe_f0500, dipe_f0125, benchmark_dipe, benchmark_monodepth2, odom_dipe_2, odom_dipe_3, odom_dipe_5,
           cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   evaluate:
     eigen: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
             baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
-            baseline2, baseline2_fullres, baseline2_fullres_outlier, baseline2_outlier,
-            baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2, dipe_f0500, dipe_f0125]
+            baseline2, baseline2_seed1, baseline2_seed2, baseline2_fullres, baseline2_fullres_outlier,
+            baseline2_outlier, baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2,
+            dipe_f0500, dipe_f0125]
     benchmark: [benchmark_dipe, benchmark_monodepth2]
     regions: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m, baseline2_weighted,
               baseline2_weighted_seed1, baseline2_weighted_seed2]
@@ -222,7 +230,9 @@ pipeline:
   # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
   #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
   #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in `train` and in the
-  #   `evaluate` lists that hold dipe. Three seeds each on mini (the hour's budget).
+  #   `evaluate` lists that hold dipe. Three seeds each of DiPE, DiPE w/o Ol. m. and Baseline II
+  #   on mini (the hour's budget).
   replicates:
     dipe: [dipe_seed1, dipe_seed2]
     baseline2_weighted: [baseline2_weighted_seed1, baseline2_weighted_seed2]
+    baseline2: [baseline2_seed1, baseline2_seed2]

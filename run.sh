@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # dipe's one entry point. From a fresh clone (Python 3.11 and git are all it needs):
-#   ./run.sh repro   # set up .venv if needed, then `dvc repro` (the default pipeline)
+#   ./run.sh repro   # set up .venv if needed, then the default pipeline: `python -m dipe repro`
+#                    # (`dvc repro` with the training stages side by side, --jobs N)
 #   ./run.sh test    # set up .venv if needed, then `pytest` (unit, notebook --nbval, end-to-end)
 #   ./run.sh setup   # only create/refresh the environment
 #   ./run.sh <cmd>   # run any command inside the environment, e.g. ./run.sh dvc metrics show
@@ -39,7 +40,7 @@ cmd=${1:-}
 [ $# -gt 0 ] && shift
 case "$cmd" in
   setup) setup ;;
-  repro) setup; exec "$VENV/bin/dvc" repro "$@" ;;
+  repro) setup; exec "$VENV/bin/python" -m dipe repro "$@" ;;
   test)  setup; exec "$VENV/bin/python" -m pytest "$@" ;;
   "")    sed -n '2,8p' "$0"; exit 2 ;;
   *)     setup; exec "$cmd" "$@" ;;

@@ -1,6 +1,7 @@
-"""End to end: `dvc repro` of the whole pipeline on the smoke profile, in a copy of the repository.
+"""End to end: the whole pipeline on the smoke profile, in a copy of the repository.
 
-This is the user's main command (`./run.sh repro`) with the profile switched to `smoke`, so it
+This is the user's main command (`./run.sh repro`: `python -m dipe repro`, its training stages in
+two lanes, then `dvc repro`) with the profile switched to `smoke`, so it
 exercises dvc.yaml's templating (per-variant train and evaluation stages), papermill, every
 notebook, and what they write: Tables I-VI and the f-sweep (md/csv/tex, ours beside the paper's),
 Fig. 3 and the qualitative grids. To stay within the suite's time the copy trains only the variants
@@ -77,8 +78,12 @@ def smoke_repo(tmp_path_factory) -> Path:
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
     subprocess.run(["git", "add", "-A"], cwd=root, check=True)
     subprocess.run([*git, "commit", "-qm", "copy"], cwd=root, check=True)
-    run = _dvc(root, "repro", "--no-commit")
+    # `./run.sh repro`: the training stages in two lanes (one core each), then `dvc repro`
+    jobs = str(min(2, len(os.sched_getaffinity(0))))
+    run = subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", jobs, "--", "--no-commit"],
+                         cwd=root, env=_env(root), capture_output=True, text=True)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    assert f"training stages in {jobs} lane(s)" in run.stdout
     return root
 
 

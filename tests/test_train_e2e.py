@@ -153,6 +153,25 @@ def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_w
     assert (run / "checkpoints" / "last.pt").stat().st_mtime_ns == mtime
 
 
+def test_taking_a_snapshot_does_not_change_what_training_draws(smoke_world, tmp_path):
+    """The snapshot's objective draws the identity automask's tie-breaking noise: a run with a
+    snapshot after epoch 1 ({0, 1, 2}) trains to the same weights as one without it ({0, 2})."""
+    runs = {}
+    for name, fraction in (("with", "0.1"), ("without", "1.0")):
+        runs[name] = tmp_path / name
+        assert cli_main(_args("dipe", smoke_world, runs[name], "train.epochs=2",
+                              f"train.snapshot_early_fraction={fraction}")) == 0
+    snapshots = {name: sorted(p.name for p in (_run_dir(r, "dipe") / "snapshots").glob("*.npz"))
+                 for name, r in runs.items()}
+    assert snapshots == {"with": ["pe_epoch000.npz", "pe_epoch001.npz", "pe_epoch002.npz"],
+                         "without": ["pe_epoch000.npz", "pe_epoch002.npz"]}
+    a = load_checkpoint(_run_dir(runs["with"], "dipe") / "checkpoints" / "last.pt")
+    b = load_checkpoint(_run_dir(runs["without"], "dipe") / "checkpoints" / "last.pt")
+    for net in ("depth", "pose"):
+        for key in a[net]:
+            assert torch.equal(a[net][key], b[net][key]), f"{net}.{key}"
+
+
 def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world, tmp_path,
                                                                       monkeypatch, capsys):
     original = objective.DiPEObjective.__call__

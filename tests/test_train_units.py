@@ -68,7 +68,7 @@ def test_monodepth2_rows_step_at_epoch_15_of_20_scaled_to_every_profile():
     """Monodepth2's schedule (lr x0.1 after epoch 15 of 20) is data: lr_milestone_fractions
     [0.75] in the variants' train block, floor(0.75 * epochs) on each profile."""
     for variant in ("monodepth2_m", "monodepth2_s", "benchmark_monodepth2", "cs_monodepth2"):
-        expected = {"paper": [15], "mini": [2], "smoke": [1]}  # 20, 3 and 2 epochs
+        expected = {"paper": [15], "mini": [4], "smoke": [1]}  # 20, 6 and 2 epochs
         for profile, milestones in expected.items():
             cfg = load_config(variant, profile, (), REPO / "params.yaml")
             assert cfg.train.lr_milestones == milestones and cfg.train.lr_gamma == 0.1, (variant, profile)

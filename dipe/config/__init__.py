@@ -267,6 +267,10 @@ class TrainConfig:
     val_max_samples: Optional[int] = setting(None, **bounds(1))
     seed: int = 0
     deterministic: bool = True
+    # intra-op threads of one CPU training (None: the usable cores, shared among torchrun's local
+    # ranks). A fixed count makes the numbers independent of how many trainings share the
+    # machine (`python -m dipe repro --jobs`): float sums are ordered by the thread count.
+    cpu_threads: Optional[int] = setting(None, **bounds(1))
     jitter: bool = True
     flip: bool = True
     log_every: int = setting(10, **bounds(1))  # steps between training-curve points

@@ -127,7 +127,7 @@ def train(cfg: Config, restart: bool = False, restart_if_changed: bool = False) 
 
 def _configure_determinism(cfg: Config, ctx: DistContext) -> None:
     if ctx.device.type == "cpu":
-        torch.set_num_threads(cpu_threads(ctx.local_world_size))
+        torch.set_num_threads(cfg.train.cpu_threads or cpu_threads(ctx.local_world_size))
         if cfg.train.deterministic:
             torch.use_deterministic_algorithms(True, warn_only=True)
     else:
@@ -359,8 +359,6 @@ class _Run:
     def _train_epoch(self, epoch: int, lr: float) -> None:
         """One epoch of optimisation steps on this rank's share of the (seed, epoch) order."""
         cfg, ctx = self.cfg, self.ctx
-        for group in self.optimizer.param_groups:
-            group["lr"] = lr
         indices = epoch_indices(len(self.train_set), cfg.train.seed, epoch, ctx.rank,
                                 ctx.world_size, self.steps * self.batch_size)
         loader = DataLoader(
@@ -380,12 +378,9 @@ class _Run:
             outlier_enabled = self.step >= warmup
             if outlier_used and warmup > 0 and self.step == warmup:
                 self._say(f"outlier masking switches on at step {self.step + 1}")
-            if self.step < cfg.train.lr_warmup_steps:
-                for group in self.optimizer.param_groups:
-                    group["lr"] = step_learning_rate(cfg.train, epoch, self.step)
-            elif self.step == cfg.train.lr_warmup_steps:
-                for group in self.optimizer.param_groups:
-                    group["lr"] = lr
+            step_lr = step_learning_rate(cfg.train, epoch, self.step)
+            for group in self.optimizer.param_groups:
+                group["lr"] = step_lr
             batch = to_device(batch, ctx.device)
             output = self.network(batch, outlier_enabled=outlier_enabled)
             culprit = first_non_finite(output.loss, output.terms)
@@ -404,7 +399,7 @@ class _Run:
             self.train_seconds += now - tick
             if self.step % cfg.train.log_every == 0 or window.steps == self.steps:
                 values = window.means()
-                values.update({"train/lr": lr, "train/epoch": epoch + 1,
+                values.update({"train/lr": step_lr, "train/epoch": epoch + 1,
                                "train/outlier_enabled": float(outlier_enabled and outlier_used),
                                "train/peak_memory_mb": _peak_memory_mb(ctx.device)})
                 self.log.log(self.step, values)

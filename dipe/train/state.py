@@ -83,7 +83,7 @@ def run_identity(cfg: Config | Mapping[str, Any]) -> dict[str, Any]:
 
 
 # Parts of the package that cannot change what a training run computes.
-_NOT_TRAINING_CODE = ("report", "predict", "synthetic")
+_NOT_TRAINING_CODE = ("report", "predict", "synthetic", "repro.py")
 
 
 def code_fingerprint(cfg: Config) -> str:
