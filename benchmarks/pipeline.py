@@ -6,7 +6,11 @@
   ``duration`` in seconds, ``start_time``, ``end_time``) of every ``results/notebooks/*.ipynb``
   that a stage's ``cmd`` in ``dvc.yaml`` writes;
 - training runs: ``seconds`` (and ``steps``, ``samples_per_second``, ``peak_memory_mb``) in each
-  ``<paths.runs>/<profile>/<variant>/done.json`` of the active profile.
+  ``<paths.runs>/<profile>/<variant>/done.json`` of the active profile, and when it was written
+  (its modification time). ``training_span_seconds``: from the earliest start (written minus
+  ``seconds``) to the latest write; ``training_concurrency``: the runs' seconds over that span
+  (about 2 when ``python -m dipe repro`` kept two lanes busy, 1 for ``dvc repro``; stage
+  overheads between runs lower it).
 
 A stage whose notebook is missing is listed with ``duration`` null (not run yet here).
 ``span_seconds``: from the earliest start to the latest end among the notebooks.
@@ -60,8 +64,17 @@ def training_runs(runs: Path) -> list[dict[str, Any]]:
         data = json.loads(done.read_text())
         rows.append({"variant": data.get("variant", done.parent.name), "seconds": data.get("seconds"),
                      "steps": data.get("steps"), "samples_per_second": data.get("samples_per_second"),
-                     "peak_memory_mb": data.get("peak_memory_mb"), "path": str(done)})
+                     "peak_memory_mb": data.get("peak_memory_mb"), "path": str(done),
+                     "written": done.stat().st_mtime})
     return rows
+
+
+def training_span(runs: list[dict[str, Any]]) -> float | None:
+    """Seconds from the earliest run's start (``written - seconds``) to the latest ``written``."""
+    timed = [r for r in runs if r.get("seconds") is not None and r.get("written") is not None]
+    if not timed:
+        return None
+    return max(r["written"] for r in timed) - min(r["written"] - r["seconds"] for r in timed)
 
 
 def collect(root: Path, runs: Path) -> dict[str, Any]:
@@ -78,9 +91,13 @@ def collect(root: Path, runs: Path) -> dict[str, Any]:
         end = max(datetime.fromisoformat(b) for _, b in stamps)
         span = (end - start).total_seconds()
     trained = training_runs(runs)
+    training_seconds = sum(r["seconds"] or 0.0 for r in trained)
+    training = training_span(trained)
     return {"stages": stages, "span_seconds": span,
             "notebook_seconds": sum(s["duration"] or 0.0 for s in stages),
-            "training_runs": trained, "training_seconds": sum(r["seconds"] or 0.0 for r in trained)}
+            "training_runs": trained, "training_seconds": training_seconds,
+            "training_span_seconds": training,
+            "training_concurrency": training_seconds / training if training else None}
 
 
 def run(settings: Settings) -> dict:
@@ -103,6 +120,9 @@ def report(result: dict) -> str:
     runs = result["training_runs"]
     if runs:
         lines.append(f"{len(runs)} training runs in {result['runs']}: {result['training_seconds']:.0f} s in all")
+        if result.get("training_span_seconds"):
+            lines.append(f"first training start to last end: {result['training_span_seconds']:.0f} s "
+                         f"({result['training_concurrency']:.2f} runs at a time on average)")
         lines.append(table([[r["variant"], f"{r['seconds'] or 0:.0f}", r["steps"],
                              f"{r['samples_per_second'] or float('nan'):.1f}"] for r in runs],
                            ["variant", "seconds", "steps", "samples/s"]))

@@ -98,10 +98,12 @@ def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
     _notebook(tmp_path / "results/notebooks/02_b.ipynb", 30.0,
               "2026-12-13T14:05:00+00:00", "2026-12-13T14:05:30+00:00")
     runs = tmp_path / "runs" / "mini"
-    for variant, seconds in (("dipe", 100.0), ("baseline2", 80.5)):
+    # side by side: dipe ran 1000-1100, baseline2 1020-1100.5 (done.json written at the end)
+    for variant, seconds, written in (("dipe", 100.0, 1100.0), ("baseline2", 80.5, 1100.5)):
         (runs / variant).mkdir(parents=True)
         (runs / variant / "done.json").write_text(json.dumps(
             {"variant": variant, "seconds": seconds, "steps": 240, "samples_per_second": 9.0}))
+        os.utime(runs / variant / "done.json", (written, written))
     result = pipeline.collect(tmp_path, runs)
     assert [(s["stage"], s["duration"]) for s in result["stages"]] == [
         ("data_prep", 12.5), ("tables", 30.0), ("figures", None)]
@@ -109,6 +111,8 @@ def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
     assert result["notebook_seconds"] == pytest.approx(42.5)
     assert [r["variant"] for r in result["training_runs"]] == ["baseline2", "dipe"]
     assert result["training_seconds"] == pytest.approx(180.5)
+    assert result["training_span_seconds"] == pytest.approx(100.5)  # 1000 to 1100.5
+    assert result["training_concurrency"] == pytest.approx(180.5 / 100.5)
 
 
 def test_pipeline_names_a_notebook_without_papermill_metadata(tmp_path):

@@ -30,6 +30,10 @@ def test_a_probe_reads_back_with_its_start_worst_and_end(tmp_path):
     assert "| my probe | `dipe` | train.learning_rate=3e-4 | 0.500 | 0.600 | 0.350 (72) |" in table
     fig = probes_figure({"one panel": [probe]})
     assert len(fig.axes) == 1 and len(fig.axes[0].lines) == 1
+    fig = probes_figure({f"panel {i}": [probe] * i for i in range(1, 6)}, columns=3)  # 2 rows of 3
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(fig.axes) == 6 and [len(ax.lines) for ax in shown] == [1, 2, 3, 4, 5]
+    assert [ax.get_title() for ax in shown] == [f"panel {i}" for i in range(1, 6)]
 
 
 def test_missing_and_malformed_probes_name_the_file(tmp_path):

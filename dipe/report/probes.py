@@ -64,12 +64,17 @@ def load_probes(folder: str | Path, names: Sequence[str]) -> list[Probe]:
     return [load_probe(folder / f"{n}.json") for n in names]
 
 
-def probes_figure(groups: dict[str, Sequence[Probe]], labels: dict[str, str] | None = None) -> Figure:
-    """One panel per group (title -> probes), one line per probe (``labels[name]`` or its name):
-    validation abs rel against the training step."""
+def probes_figure(groups: dict[str, Sequence[Probe]], labels: dict[str, str] | None = None,
+                  columns: int = 3) -> Figure:
+    """One panel per group (title -> probes), ``columns`` panels a row, one line per probe
+    (``labels[name]`` or its name): validation abs rel against the training step."""
     labels = labels or {}
-    fig = Figure(figsize=(4.2 * len(groups), 3.4), layout="constrained")
-    axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    columns = max(1, min(columns, len(groups)))
+    rows = -(-len(groups) // columns)
+    fig = Figure(figsize=(4.2 * columns, 3.4 * rows), layout="constrained")
+    axes = fig.subplots(rows, columns, squeeze=False).ravel()
+    for ax in axes[len(groups):]:
+        ax.set_visible(False)
     for ax, (title, probes) in zip(axes, groups.items()):
         for probe in probes:
             ax.plot(probe.steps, probe.abs_rel, marker="o", markersize=3,
