@@ -16,6 +16,8 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
 - ``dipe.predict`` (depth for your own images and videos): ``config``, ``io``, ``data``, ``nets``.
 - ``dipe.pretrain``: ``config``, ``io``, ``data``, ``nets``, ``geometry``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
+- ``dipe.repro`` (``dvc repro`` with the training stages side by side): only the three above; it
+  runs the stages as processes.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
   import ``dipe.cli`` for the shared options.
 

@@ -21,6 +21,7 @@ ALLOWED = {
     "report": {"evaluate"},
     "predict": {"data", "nets"},
     "pretrain": {"data", "nets", "geometry"},
+    "repro": set(),
 }
 # parts that may not import even BASE: the rule's foundations and the pure metric functions
 STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set()}
