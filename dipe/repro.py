@@ -172,7 +172,11 @@ def main(args: argparse.Namespace) -> int:
     except ImportError:  # pragma: no cover - torch is a requirement
         pass
     jobs = args.jobs or default_jobs(len(cores), cfg.train.cpu_threads, gpu)
-    shares = lane_cores(cores, jobs)
+    try:
+        shares = lane_cores(cores, jobs)
+    except ValueError as err:
+        print(f"error: --jobs {jobs}: {err}", file=sys.stderr)
+        return 2
 
     print("repro: the trainings' inputs (dvc repro pretrain)", flush=True)
     if subprocess.run(_dvc("repro", *options, "pretrain")).returncode:

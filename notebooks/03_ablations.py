@@ -93,7 +93,8 @@ else:
 # validation curve, so its numbers are what a pipeline stage with those settings gives. Names:
 # `u_` the first world, `t_`/`r_` the textured one; `s1`/`s2` the seed; `w24` a 24-step lr
 # warm-up; `ow0` no outlier-mask warm-up; `b2w` "DiPE w/o Ol. m."; `e4` 4 epochs of 24 steps
-# (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4). What they found:
+# (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4); `b2` Baseline II;
+# `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4. What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -119,7 +120,15 @@ else:
 #    before the drop brought them to 0.27-0.30. The recipe therefore validates every 12 steps
 #    (6 epochs of 12) and drops the rate after step 48; the last 24 steps move the curve by a few
 #    per cent (`c8`: 0.332 -> 0.328 -> 0.319 -> 0.312 -> 0.309).
-# 6. Rows of one seed share their initial weights and data order, so the rows of a table are
+# 6. **Neither a 12-step lr warm-up nor lr 1.5e-4 removes the swing** (sixth panel, the
+#    committed recipe with one change, compared with the pipeline run of commit e324807 on the
+#    same machine as these probes): with the warm-up, Baseline II seed 0 no longer swings (0.317
+#    at step 72, against 0.365 after a swing to 0.687 in that run), but DiPE seed 0 now swings to
+#    0.607 at step 48 and ends at 0.352 (0.319 in that run), DiPE seed 1 ends at 0.425 (0.327)
+#    and DiPE w/o Ol. m. seed 0 swings to 0.662;
+#    at 1.5e-4 DiPE seed 0 is smooth (0.324) and Baseline II seed 0 swings to 0.555 and ends at
+#    0.487. The swing moves between runs rather than going away, so the recipe stays at 2e-4.
+# 7. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
 
 # %%
@@ -141,6 +150,8 @@ panels = {
     "trainer, lr 2e-4, 96 steps: where the swings are": ["r_c8_lr2e-4_s0", "r_b2w_c8_lr2e-4_s1",
                                                         "r_e4_lr2e-4_s0", "r_e4_lr2e-4_s1",
                                                         "r_e4_lr2e-4_s2", "r_b2w_e4_lr2e-4_s1"],
+    "the recipe + 12-step lr warm-up (w12), or lr 1.5e-4": ["r_w12_s0", "r_w12_s1", "r_w12_b2w_s0",
+                                                           "r_w12_b2_s0", "r_lr15_s0", "r_lr15_b2_s0"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1"]
 probes = {title: load_probes(probe_dir, names) for title, names in panels.items()}

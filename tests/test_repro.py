@@ -67,3 +67,13 @@ def test_a_failing_stage_stops_new_stages_and_is_reported():
     result = run_lanes(["a", "b", "c", "d"], [[0]], run_stage)
     assert ran == ["a", "b"]
     assert list(result.failed) == ["b"] and result.failed["b"].name == "b.log"
+
+
+def test_more_lanes_than_cores_is_a_one_line_error(capsys):
+    from dipe.cli import main
+    from dipe.repro import usable_cores
+
+    too_many = len(usable_cores()) + 1
+    assert main(["repro", "--jobs", str(too_many)]) == 2
+    err = capsys.readouterr().err
+    assert f"--jobs {too_many}" in err and "more lanes than the" in err

@@ -266,9 +266,8 @@ class _Run:
             self._before_training()
         try:
             for epoch in range(self.start_epoch, self.cfg.train.epochs):
-                lr = learning_rate(self.cfg.train, epoch)
-                self._train_epoch(epoch, lr)
-                self._end_epoch(epoch, lr)
+                self._train_epoch(epoch)
+                self._end_epoch(epoch)
         finally:
             self.log.close()
         return self._finish(resumed_from=self.start_epoch if checkpoint is not None else None)
@@ -356,7 +355,7 @@ class _Run:
             self._snapshot(0)
         self.ctx.barrier()
 
-    def _train_epoch(self, epoch: int, lr: float) -> None:
+    def _train_epoch(self, epoch: int) -> None:
         """One epoch of optimisation steps on this rank's share of the (seed, epoch) order."""
         cfg, ctx = self.cfg, self.ctx
         indices = epoch_indices(len(self.train_set), cfg.train.seed, epoch, ctx.rank,
@@ -409,7 +408,7 @@ class _Run:
             tick = time.perf_counter()
         bar.close()
 
-    def _end_epoch(self, epoch: int, lr: float) -> None:
+    def _end_epoch(self, epoch: int) -> None:
         """Rank 0: validation, model selection, the snapshot if due, the checkpoints."""
         cfg = self.cfg
         if self.ctx.is_main:
@@ -429,7 +428,8 @@ class _Run:
                 scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
                            "milestones": list(cfg.train.lr_milestones),
                            "gamma": cfg.train.lr_gamma, "warmup_steps": cfg.train.lr_warmup_steps,
-                           "epoch": epoch + 1, "lr": lr},
+                           "epoch": epoch + 1,
+                           "lr": self.optimizer.param_groups[0]["lr"]},  # the last step's
                 cfg=cfg, val=self.last_val, best=self.best, world_size=self.ctx.world_size)
             checkpoint["initial_val"] = dict(self.initial_val)
             atomic_write_bytes(self.paths["last"], _serialise(checkpoint))
