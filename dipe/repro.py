@@ -157,6 +157,7 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
+    import torch
     from tqdm import tqdm
 
     from dipe.config import load_config
@@ -164,14 +165,7 @@ def main(args: argparse.Namespace) -> int:
     options = [a for a in args.dvc_options if a != "--"]
     cfg = load_config("dipe")  # params.yaml's profile: the one dvc repro runs
     cores = usable_cores()
-    gpu = False
-    try:
-        import torch
-
-        gpu = torch.cuda.is_available()
-    except ImportError:  # pragma: no cover - torch is a requirement
-        pass
-    jobs = args.jobs or default_jobs(len(cores), cfg.train.cpu_threads, gpu)
+    jobs = args.jobs or default_jobs(len(cores), cfg.train.cpu_threads, torch.cuda.is_available())
     try:
         shares = lane_cores(cores, jobs)
     except ValueError as err:

@@ -24,25 +24,20 @@ import tempfile
 from pathlib import Path
 
 
-def _curve(run_dir: Path, name: str) -> list[tuple[int, float]]:
-    path = run_dir / "dvclive" / "plots" / "metrics" / f"{name}.tsv"
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such curve (is {run_dir} a finished run folder?)")
-    rows = path.read_text().splitlines()[1:]
-    return [(int(r.split("\t")[0]), float(r.split("\t")[1])) for r in rows if r.strip()]
+def _curve(run_dir: Path, metric: str) -> list[tuple[int, float]]:
+    from dipe.report.curves import curve_path, load_curve
+
+    curve = load_curve(run_dir, metric)
+    if curve is None:
+        raise FileNotFoundError(f"{curve_path(run_dir, metric)}: no such curve "
+                                f"(is {run_dir} a finished run folder?)")
+    return curve
 
 
 def probe_from_run(run_dir: Path) -> dict:
-    """The probe of a finished run folder: its settings (``done.json``) and validation curve, with
-    the training loss averaged over each epoch's logged steps."""
+    """The probe of a finished run folder: its settings and validation curve (``done.json``, the
+    dvclive curves), with the training loss averaged over each epoch's logged steps."""
     done = json.loads((run_dir / "done.json").read_text())
-    checkpoint_cfg = {}
-    try:
-        from dipe.io import load_checkpoint
-
-        checkpoint_cfg = load_checkpoint(run_dir / "checkpoints" / "last.pt").get("config", {})
-    except (OSError, ValueError):
-        pass
     val = _curve(run_dir, "val/abs_rel")
     loss = _curve(run_dir, "train/loss")
     rows, previous = [], 0
@@ -53,16 +48,17 @@ def probe_from_run(run_dir: Path) -> dict:
         previous = step
     return {"variant": done.get("variant", run_dir.name), "profile": done.get("profile"),
             "source": "trainer (python -m dipe train)", "run_dir": str(run_dir),
-            "config_train": checkpoint_cfg.get("train", {}), "rows": rows}
+            "config_train": done.get("config", {}).get("train", {}), "rows": rows}
 
 
 def write_probe(probe: dict, out: Path, overrides: list[str]) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
+    from dipe.io import atomic_write_text
+
     probe = {**probe, "overrides": overrides}
-    out.with_suffix(".json").write_text(json.dumps(probe, indent=1, sort_keys=True) + "\n")
+    atomic_write_text(out.with_suffix(".json"), json.dumps(probe, indent=1, sort_keys=True) + "\n")
     lines = ["step\tval40_eval\ttrain_loss"]
     lines += [f"{r['step']}\t{r['val40_eval']:.6f}\t{r['train_loss']:.6f}" for r in probe["rows"]]
-    out.with_suffix(".tsv").write_text("\n".join(lines) + "\n")
+    atomic_write_text(out.with_suffix(".tsv"), "\n".join(lines) + "\n")
 
 
 def main() -> None:
