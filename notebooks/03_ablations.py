@@ -94,7 +94,8 @@ else:
 # `u_` the first world, `t_`/`r_` the textured one; `s1`/`s2` the seed; `w24` a 24-step lr
 # warm-up; `ow0` no outlier-mask warm-up; `b2w` "DiPE w/o Ol. m."; `e4` 4 epochs of 24 steps
 # (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4); `b2` Baseline II;
-# `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4. What they found:
+# `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
+# 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter. What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -128,7 +129,19 @@ else:
 #    and DiPE w/o Ol. m. seed 0 swings to 0.662;
 #    at 1.5e-4 DiPE seed 0 is smooth (0.324) and Baseline II seed 0 swings to 0.555 and ends at
 #    0.487. The swing moves between runs rather than going away, so the recipe stays at 2e-4.
-# 7. Rows of one seed share their initial weights and data order, so the rows of a table are
+# 7. **A longer pretraining of the shared encoder is not the lever** (seventh panel: DiPE from
+#    encoders pretrained for 150, 600 and 1200 segmentation steps, `pt150` being the committed
+#    pipeline run's own curves). Four times the pretraining lifts the encoder's validation mean
+#    IoU from 0.353 to 0.465 (pixel accuracy 0.770 -> 0.915; 1200 steps: 0.473, 0.923), yet
+#    DiPE's Eigen test abs rel moves from 0.301 / 0.367 / 0.275 (seeds 0 / 1 / 2, mean 0.314) to
+#    0.275 / 0.364 / 0.283 (mean 0.307), and to 0.292 / 0.371 at 1200 steps
+#    (`results/probes/pretrain_length_eval.json`). Seed 1 ends worst under all three encoders:
+#    here the seed's own draws (the decoders' initial weights, the data order) decide the row
+#    more than the encoder does. `mini` keeps 150 steps (1.5 minutes of the pipeline; 600 would
+#    add about five). Without the colour jitter (`nojit`, in the table only) the validation
+#    curves end at 0.314 and 0.353 (seeds 0 and 1; 0.322 and 0.363 with it) and seed 0 still
+#    swings at step 36.
+# 8. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
 
 # %%
@@ -152,8 +165,12 @@ panels = {
                                                         "r_e4_lr2e-4_s2", "r_b2w_e4_lr2e-4_s1"],
     "the recipe + 12-step lr warm-up (w12), or lr 1.5e-4": ["r_w12_s0", "r_w12_s1", "r_w12_b2w_s0",
                                                            "r_w12_b2_s0", "r_lr15_s0", "r_lr15_b2_s0"],
+    "DiPE from an encoder pretrained 150 / 600 / 1200 steps": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
+                                                              "r_pt600_s0", "r_pt600_s1", "r_pt600_s2",
+                                                              "r_pt1200_s0", "r_pt1200_s1"],
 }
-table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1"]
+table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
+              "r_nojit_s0", "r_nojit_s1"]
 probes = {title: load_probes(probe_dir, names) for title, names in panels.items()}
 display(Image(data=figure_png(probes_figure(probes))))
 display(Markdown(probes_markdown([p for group in probes.values() for p in group]

@@ -20,14 +20,16 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def world() -> Path:
-    """The smoke world in the profile's data.root, with the renderer's truth (generated once;
-    `dipe synth` skips a complete world, so this is shared with the other end-to-end tests)."""
+def world(tmp_path_factory) -> Path:
+    """The smoke world with the renderer's truth, generated once for this module into its own
+    folder: the truth changes the world's settings hash, so generating it into the profile's
+    data.root would make the next test that wants the plain smoke world regenerate it (and, under
+    ``pytest -n``, regenerate it under the feet of a test that reads it)."""
+    root = tmp_path_factory.mktemp("smoke_world_with_truth")
     subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile", "smoke",
-                    "--set", "synthetic.truth=true", "--quiet"], cwd=REPO, check=True,
-                   stdout=subprocess.DEVNULL)
-    cfg = load_config("dipe", "smoke", ["synthetic.truth=true"], params_path=PARAMS)
-    return Path(cfg.base_dir) / cfg.data.root
+                    "--set", f"data.root={root}", "--set", "synthetic.truth=true", "--quiet"], cwd=REPO,
+                   check=True, stdout=subprocess.DEVNULL)
+    return root
 
 
 def cfg(world: Path, variant: str = "dipe"):

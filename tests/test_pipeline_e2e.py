@@ -5,7 +5,7 @@ two lanes, then `dvc repro`) with the profile switched to `smoke`, so it
 exercises dvc.yaml's templating (per-variant train and evaluation stages), papermill, every
 notebook, and what they write: Tables I-VI and the f-sweep (md/csv/tex, ours beside the paper's),
 Fig. 3 and the qualitative grids. To stay within the suite's time the copy trains only the variants
-that give every table at least one reproduced row and every figure its inputs (one or two steps
+that give every table at least one reproduced row and every figure its inputs (one step
 each); the other rows show "—", as they must when a metrics file is missing. Then a new variant
 in params.yaml makes `dvc status` name exactly its own train and evaluation stages.
 """
@@ -67,7 +67,9 @@ def smoke_repo(tmp_path_factory) -> Path:
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())
     params["profile"] = "smoke"
-    params["profiles"]["smoke"]["train"]["steps_per_epoch"] = 1
+    # one step per training (one epoch of one step): what the pipeline does with a run does not
+    # depend on its length, and each step of each of the eight trainings is suite time
+    params["profiles"]["smoke"]["train"].update(epochs=1, steps_per_epoch=1)
     params["variants"] = {k: v for k, v in params["variants"].items() if k in VARIANTS}
     params["pipeline"]["train"] = [v for v in params["pipeline"]["train"] if v in VARIANTS]
     params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
