@@ -1,7 +1,7 @@
 """dipe's benchmarks: ``python -m benchmarks [NAME ...] [--quick] [--out DIR] [--device cpu|cuda]``.
 
 Each NAME writes ``<out>/<NAME>.json`` (atomically; default ``results/benchmarks/``) and prints a
-short table. Without a NAME: the default set ``step loader synth eval pipeline efficiency``;
+short table. Without a NAME: the default set ``step loader checkpoint synth eval pipeline efficiency``;
 ``objective``, ``options`` and ``train`` run when named (minutes of CPU each).
 ``--quick``: smallest sizes and 2 repeats, to check that a benchmark runs (figures meaningless).
 
@@ -22,9 +22,9 @@ from pathlib import Path
 from benchmarks.common import REPO, Settings, write_result
 
 MODULES = {"step": "step", "objective": "objective", "efficiency": "efficiency", "loader": "loader",
-           "synth": "synth", "eval": "evaluation", "pipeline": "pipeline", "options": "options",
-           "train": "train"}
-DEFAULT = ["step", "loader", "synth", "eval", "pipeline", "efficiency"]
+           "checkpoint": "checkpoint", "synth": "synth", "eval": "evaluation", "pipeline": "pipeline",
+           "options": "options", "train": "train"}
+DEFAULT = ["step", "loader", "checkpoint", "synth", "eval", "pipeline", "efficiency"]
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:

@@ -136,3 +136,21 @@ def test_efficiency_ratios_are_over_full_resolution_with_dipe_masks():
                                                   "memory_step_peak_over_rest": 0.625}
     assert r["standard_over_full_resolution"]["time"] == 0.75
     assert r["standard_over_full_resolution"]["memory"] == 0.75
+
+
+def test_checkpoint_is_the_weights_and_both_adam_moments_and_loads_weights_only(tmp_path):
+    """The benchmarked checkpoint is what the trainer writes: float32 weights plus Adam's two
+    moments (3 x 4 bytes per parameter, plus buffers, RNG states and the config), written whole,
+    loadable with ``weights_only=True``; the per-training figure is epochs x the phases."""
+    from benchmarks import checkpoint
+    from benchmarks.step import build
+
+    result = checkpoint.run(common.Settings(out=tmp_path, quick=True))
+    module, _ = build(common.mini_config(), "cpu")
+    parameters = sum(p.numel() for net in module.nets.values() for p in net.parameters())
+    assert 12 * parameters < result["bytes"] < 12 * parameters * 1.02
+    assert result["written_bytes"] == result["bytes"] and result["loads_weights_only"]
+    phases = result["phases"]
+    assert result["per_epoch_s"] == pytest.approx(sum(p["wall_s"] for p in phases.values()))
+    assert result["per_training_s"] == pytest.approx(result["per_epoch_s"] * result["epochs"])
+    assert "MB" in checkpoint.report(result)

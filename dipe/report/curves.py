@@ -1,5 +1,6 @@
 """Validation curves of trained runs, read from their dvclive logs
-(``<run_dir>/dvclive/plots/metrics/<name>.tsv``, columns ``timestamp step <leaf>``)."""
+(``<run_dir>/dvclive/plots/metrics/<name>.tsv``, tab-separated with the columns ``step <leaf>``;
+they are read by name, so a ``timestamp`` column, where dvclive writes one, does no harm)."""
 
 from __future__ import annotations
 
