@@ -23,7 +23,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from benchmarks.common import REPO, Settings, mini_config, table, timed
+from benchmarks.common import Settings, mini_config, table, timed
 
 NAME = "checkpoint"
 
@@ -77,7 +77,7 @@ def run(settings: Settings) -> dict:
         return buffer.getvalue()
 
     payload = serialise()
-    runs = REPO / cfg.paths.runs
+    runs = Path(cfg.base_dir) / cfg.paths.runs
     folder = runs if runs.is_dir() else None  # the disk the trainer writes to, where it exists
     reps, warmup = settings.reps(), 0 if settings.quick else 1
     with tempfile.TemporaryDirectory(prefix=".bench_checkpoint_", dir=folder) as tmp:

@@ -95,7 +95,8 @@ else:
 # warm-up; `ow0` no outlier-mask warm-up; `b2w` "DiPE w/o Ol. m."; `e4` 4 epochs of 24 steps
 # (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4); `b2` Baseline II;
 # `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
-# 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter. What they found:
+# 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter; `gn` the gradient
+# norm recorded; `clip025` the gradient norm clipped to 0.25. What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -141,7 +142,19 @@ else:
 #    add about five). Without the colour jitter (`nojit`, in the table only) the validation
 #    curves end at 0.314 and 0.353 (seeds 0 and 1; 0.322 and 0.363 with it) and seed 0 still
 #    swings at step 36.
-# 8. Rows of one seed share their initial weights and data order, so the rows of a table are
+# 8. **Clipping the gradient's norm is not the swing remedy** (eighth panel; `gn` the committed
+#    recipe with the gradient's global L2 norm recorded at every step, which leaves the run
+#    bit-identical to the pipeline's; `clip025` that norm clipped to 0.25 before each Adam step,
+#    a patch of `tools/probe_trainer.py --clip-grad-norm`: the trainer does not clip, nor do the
+#    authors). DiPE seed 0's norms are 0.09-0.16 at steps 24-27, then 0.34-0.36 at steps 28, 29
+#    and 31 and 0.46-0.50 at steps 35-37, where its validation swings to 0.52 (median over the
+#    run 0.24; at most 1.05 at step 50, after the rate drop, with no swing). Clipped at 0.25, DiPE's three seeds end lower on validation
+#    (0.285 / 0.336 / 0.270 against 0.322 / 0.363 / 0.296) and on the Eigen test split at
+#    0.272 / 0.328 / 0.304 (mean 0.301, std 0.028) against 0.301 / 0.367 / 0.275 (0.314, 0.047),
+#    background 0.211 / 0.256 / 0.216 against 0.231 / 0.300 / 0.226; but DiPE w/o Ol. m. (0.327 /
+#    0.348 against 0.330 / 0.308) and Baseline II seed 0 (0.410 against 0.386) do not gain, and
+#    both still swing (to 0.554 and 0.635 at step 36). `results/probes/clip_grad_norm_eval.json`.
+# 9. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
 
 # %%
@@ -168,6 +181,10 @@ panels = {
     "DiPE from an encoder pretrained 150 / 600 / 1200 steps": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
                                                               "r_pt600_s0", "r_pt600_s1", "r_pt600_s2",
                                                               "r_pt1200_s0", "r_pt1200_s1"],
+    "gradient norm recorded (gn) or clipped to 0.25 (clip025)": ["r_gn_s0", "r_gn_s1", "r_clip025_s0",
+                                                                "r_clip025_s1", "r_clip025_s2",
+                                                                "r_clip025_b2w_s0", "r_clip025_b2w_s1",
+                                                                "r_clip025_b2_s0"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1"]

@@ -23,8 +23,8 @@ pytestmark = pytest.mark.slow
 def world(tmp_path_factory) -> Path:
     """The smoke world with the renderer's truth, generated once for this module into its own
     folder: the truth changes the world's settings hash, so generating it into the profile's
-    data.root would make the next test that wants the plain smoke world regenerate it (and, under
-    ``pytest -n``, regenerate it under the feet of a test that reads it)."""
+    data.root would make the next test that wants the plain smoke world regenerate it (and, were
+    tests run in parallel, regenerate it under the feet of a test that reads it)."""
     root = tmp_path_factory.mktemp("smoke_world_with_truth")
     subprocess.run([sys.executable, "-m", "dipe", "synth", "--params", str(PARAMS), "--profile", "smoke",
                     "--set", f"data.root={root}", "--set", "synthetic.truth=true", "--quiet"], cwd=REPO,

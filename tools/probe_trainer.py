@@ -13,6 +13,12 @@ train.seed=1`` is what ``train@dipe_seed1`` gives.
     python tools/probe_trainer.py --from-run /tmp/probe-runs/mini/dipe_seed1 --out ...  # no training
 
 Run two at a time on two cores with ``OMP_NUM_THREADS=1 taskset -c <core>``.
+
+Every training probe also records the gradient's global L2 norm at each step (all parameters of
+the trainer's one Adam optimiser, before its step) as ``grad_norm`` in the JSON, which leaves the
+training untouched. ``--clip-grad-norm X`` additionally clips it to X before each Adam step
+(``torch.nn.utils.clip_grad_norm_``): a probe of a remedy that the trainer does not offer (the
+authors' recipe does not clip), recorded in the probe's overrides as ``probe:clip_grad_norm=X``.
 """
 
 from __future__ import annotations
@@ -61,6 +67,38 @@ def write_probe(probe: dict, out: Path, overrides: list[str]) -> None:
     atomic_write_text(out.with_suffix(".tsv"), "\n".join(lines) + "\n")
 
 
+class GradientNorms:
+    """While active, wraps ``torch.optim.Adam.step``: records the global L2 norm of the gradients
+    of the optimiser's parameters (one value per call, i.e. per training step) and, with
+    ``clip`` set, scales them to at most ``clip`` first."""
+
+    def __init__(self, clip: float | None = None):
+        self.clip, self.norms = clip, []
+
+    def __enter__(self) -> "GradientNorms":
+        import torch
+
+        original = self._original = torch.optim.Adam.step
+        probe = self
+
+        def step(optimizer, *args, **kwargs):
+            params = [p for g in optimizer.param_groups for p in g["params"] if p.grad is not None]
+            if probe.clip is not None:
+                norm = torch.nn.utils.clip_grad_norm_(params, probe.clip)
+            else:
+                norm = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(p.grad) for p in params]))
+            probe.norms.append(float(norm))
+            return original(optimizer, *args, **kwargs)
+
+        torch.optim.Adam.step = step
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import torch
+
+        torch.optim.Adam.step = self._original
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--variant", default="dipe")
@@ -69,6 +107,8 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], dest="overrides")
     parser.add_argument("--runs", default=None, help="scratch runs folder (default: a temporary one)")
     parser.add_argument("--from-run", default=None, help="a finished run folder: convert, do not train")
+    parser.add_argument("--clip-grad-norm", type=float, default=None,
+                        help="clip the gradient's global norm to this before each Adam step (a probe patch)")
     args = parser.parse_args()
     out = Path(args.out)
     if args.from_run:
@@ -81,9 +121,14 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="probe-runs-") as scratch:
         runs = Path(args.runs or scratch).resolve()
         cfg = load_config(args.variant, args.profile, [*args.overrides, f"paths.runs={runs}"])
-        result = train(cfg, restart=True)
-        write_probe(probe_from_run(Path(result.run_dir)), out, args.overrides)
-    print(f"{out}.json: {args.variant} {' '.join(args.overrides)}")
+        with GradientNorms(args.clip_grad_norm) as gradients:
+            result = train(cfg, restart=True)
+        overrides = args.overrides + ([f"probe:clip_grad_norm={args.clip_grad_norm:g}"]
+                                      if args.clip_grad_norm is not None else [])
+        probe = probe_from_run(Path(result.run_dir))
+        probe["grad_norm"] = [round(n, 6) for n in gradients.norms]
+        write_probe(probe, out, overrides)
+    print(f"{out}.json: {args.variant} {' '.join(overrides)}")
 
 
 if __name__ == "__main__":
