@@ -18,12 +18,12 @@ run folders exist, ``training_share`` relates it to their median training time (
 from __future__ import annotations
 
 import io
-import json
 import statistics
 import tempfile
 from pathlib import Path
 
 from benchmarks.common import Settings, mini_config, table, timed
+from benchmarks.pipeline import training_runs
 
 NAME = "checkpoint"
 
@@ -39,16 +39,6 @@ def _after_one_adam_step(cfg):
             parameter.grad = torch.zeros_like(parameter)
     optimizer.step()
     return module, optimizer
-
-
-def _training_seconds(cfg) -> list[float]:
-    runs = Path(cfg.base_dir) / cfg.paths.runs / cfg.profile
-    seconds = []
-    for done in sorted(runs.glob("*/done.json")):
-        value = json.loads(done.read_text()).get("seconds")
-        if isinstance(value, (int, float)) and value > 0:
-            seconds.append(float(value))
-    return seconds
 
 
 def run(settings: Settings) -> dict:
@@ -96,7 +86,9 @@ def run(settings: Settings) -> dict:
         "per_epoch_s": per_epoch, "epochs": cfg.train.epochs,
         "per_training_s": per_epoch * cfg.train.epochs,
     }
-    seconds = _training_seconds(cfg)
+    finished = training_runs(Path(cfg.base_dir) / cfg.paths.runs / cfg.profile)
+    seconds = [float(r["seconds"]) for r in finished
+               if isinstance(r["seconds"], (int, float)) and r["seconds"] > 0]
     if seconds:
         result["training_median_s"] = statistics.median(seconds)
         result["trainings"] = len(seconds)

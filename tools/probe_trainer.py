@@ -77,26 +77,24 @@ class GradientNorms:
 
     def __enter__(self) -> "GradientNorms":
         import torch
+        from torch.nn.utils import clip_grads_with_norm_, get_total_norm
 
-        original = self._original = torch.optim.Adam.step
+        self._adam, original = torch.optim.Adam, torch.optim.Adam.step
         probe = self
 
         def step(optimizer, *args, **kwargs):
             params = [p for g in optimizer.param_groups for p in g["params"] if p.grad is not None]
+            norm = get_total_norm([p.grad for p in params])
             if probe.clip is not None:
-                norm = torch.nn.utils.clip_grad_norm_(params, probe.clip)
-            else:
-                norm = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(p.grad) for p in params]))
+                clip_grads_with_norm_(params, probe.clip, norm)
             probe.norms.append(float(norm))
             return original(optimizer, *args, **kwargs)
 
-        torch.optim.Adam.step = step
+        self._adam.step, self._original = step, original
         return self
 
     def __exit__(self, *exc) -> None:
-        import torch
-
-        torch.optim.Adam.step = self._original
+        self._adam.step = self._original
 
 
 def main() -> None:
