@@ -262,3 +262,39 @@ def test_torchrun_two_gloo_ranks_train_a_smoke_variant_on_the_cpu(smoke_world, t
     assert done["replica_checksums"][1] == pytest.approx(saved, rel=1e-9)
     assert done["replica_checksums"][0] == pytest.approx(saved, rel=1e-9)
     assert [s for s, _ in _curve(run, "train/loss")] == [1, 2]  # rank 0 logs, once
+
+
+def test_data_seed_sets_the_draws_apart_from_the_initial_weights(smoke_world, tmp_path,
+                                                                  monkeypatch):
+    """``train.data_seed`` decides what training draws (samples, flips) and ``train.seed`` the
+    initial weights: (seed 0, data_seed 1) starts from seed 0's weights and draws seed 1's
+    samples; unset, the draws follow ``seed``."""
+    from dipe.data.datasets import FrameDataset
+
+    seen: dict[str, dict[str, list]] = {}
+    current: dict[str, list] = {}
+    original_item, original_adam = FrameDataset.__getitem__, torch.optim.Adam.__init__
+
+    def item(self, index):
+        out = original_item(self, index)
+        if self.options.augment:  # the training split, not validation
+            current["draws"].append((index, out["flipped"]))
+        return out
+
+    def adam(self, params, *args, **kwargs):
+        params = list(params)
+        current["init"] = [p.detach().clone() for p in params]
+        original_adam(self, params, *args, **kwargs)
+
+    monkeypatch.setattr(FrameDataset, "__getitem__", item)
+    monkeypatch.setattr(torch.optim.Adam, "__init__", adam)
+    for name, seeds in (("s0", []), ("s1", ["train.seed=1"]),
+                        ("s0_d1", ["train.seed=0", "train.data_seed=1"])):
+        current = seen[name] = {"draws": []}
+        assert cli_main(_args("dipe", smoke_world, tmp_path / name, "train.epochs=1",
+                              "train.steps_per_epoch=2", *seeds)) == 0
+    assert len(seen["s0"]["draws"]) == 4  # 2 steps of batch 2
+    assert seen["s0_d1"]["draws"] == seen["s1"]["draws"] != seen["s0"]["draws"]
+    for a, b, c in zip(seen["s0_d1"]["init"], seen["s0"]["init"], seen["s1"]["init"]):
+        assert torch.equal(a, b)
+    assert not all(torch.equal(a, c) for a, c in zip(seen["s0_d1"]["init"], seen["s1"]["init"]))

@@ -464,3 +464,9 @@ def test_validation_that_cannot_read_depth_ground_truth_is_an_error(monkeypatch)
     calls.clear()
     loop._datasets(load_config("odom_dipe_2", "smoke", (), REPO / "params.yaml"))
     assert calls == [("train", False), ("val", False)]
+
+
+def test_draws_seed_is_data_seed_or_else_seed():
+    assert TrainConfig(seed=3).draws_seed == 3
+    assert TrainConfig(seed=3, data_seed=5).draws_seed == 5
+    assert TrainConfig(seed=3, data_seed=0).draws_seed == 0  # 0 is a seed, not "unset"

@@ -265,7 +265,11 @@ class TrainConfig:
     lr_warmup_steps: int = setting(0, **bounds(0))
     val_fraction: float = setting(0.1, **bounds(0, 1, lo_open=True))  # the paper's 432 of 4,424
     val_max_samples: Optional[int] = setting(None, **bounds(1))
-    seed: int = 0
+    seed: int = 0  # the networks' initial weights (and the draws below, unless data_seed is set)
+    # what training draws: the sample order, the augmentation (flips, colour jitter) and the
+    # identity automask's tie-breaking noise; None: `seed`. Set apart from `seed` to tell what a
+    # seed's initial weights do from what its draws do (README, "How mini starts and learns")
+    data_seed: Optional[int] = None
     deterministic: bool = True
     # intra-op threads of one CPU training (None: the usable cores, shared among torchrun's local
     # ranks). A fixed count makes the numbers independent of how many trainings share the
@@ -295,6 +299,11 @@ class TrainConfig:
                 sorted(fractions) != list(fractions) or any(not 0 < f < 1 for f in fractions)):
             raise ConfigError(f"{where}.lr_milestone_fractions = {fractions}: must be increasing "
                               "fractions in (0, 1)")
+
+    @property
+    def draws_seed(self) -> int:
+        """The seed of what training draws: ``data_seed``, or ``seed`` when it is unset."""
+        return self.seed if self.data_seed is None else self.data_seed
 
     def milestones_from_fractions(self) -> list[int]:
         """``floor(f * epochs)`` for each fraction (at least 1), without repeats."""

@@ -9,7 +9,7 @@ Run folder ``cfg.run_dir`` (``runs/<profile>/<variant>``)::
     snapshots/            Fig. 3 photometric-error snapshots (dipe.train.snapshots)
     done.json             written last: the run is finished; the same config is not retrained
 
-Order of one epoch: lr set from the epoch, the rank's batches in the (seed, epoch) order, each step
+Order of one epoch: lr set from the epoch, the rank's batches in the (draws seed, epoch) order, each step
 checked for a non-finite loss before the optimiser step; then, on rank 0, validation, the snapshot
 (if due), the checkpoint (RNG states captured after everything that draws random numbers), so a
 resumed run continues bit-exactly on the CPU.
@@ -262,7 +262,7 @@ class _Run:
         if checkpoint is not None:
             run_state.restore_rng(checkpoint["rng"])
         else:
-            _seed_everything(derived_seed("run", self.cfg.train.seed, self.ctx.rank))
+            _seed_everything(derived_seed("run", self.cfg.train.draws_seed, self.ctx.rank))
             self._before_training()
         try:
             for epoch in range(self.start_epoch, self.cfg.train.epochs):
@@ -358,12 +358,12 @@ class _Run:
     def _train_epoch(self, epoch: int) -> None:
         """One epoch of optimisation steps on this rank's share of the (seed, epoch) order."""
         cfg, ctx = self.cfg, self.ctx
-        indices = epoch_indices(len(self.train_set), cfg.train.seed, epoch, ctx.rank,
+        indices = epoch_indices(len(self.train_set), cfg.train.draws_seed, epoch, ctx.rank,
                                 ctx.world_size, self.steps * self.batch_size)
         loader = DataLoader(
             self.train_set, batch_size=self.batch_size, sampler=IndexSampler(indices),
             drop_last=True, num_workers=cfg.data.num_workers, collate_fn=collate,
-            generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.seed, epoch,
+            generator=torch.Generator().manual_seed(derived_seed("loader", cfg.train.draws_seed, epoch,
                                                                  ctx.rank)),
             pin_memory=ctx.device.type == "cuda", worker_init_fn=worker_init_fn)
         outlier_used = "outlier" in cfg.method.masks
