@@ -13,7 +13,7 @@ import statistics
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 REPO = Path(__file__).resolve().parents[1]
 PARAMS = REPO / "params.yaml"
@@ -144,6 +144,19 @@ def mini_config(*overrides: str, variant: str = "dipe", profile: str = "mini") -
     from dipe.config import load_config
 
     return load_config(variant, profile, list(overrides), params_path=PARAMS)
+
+
+def training_epochs(cfg: Any, dataset: Any) -> Iterator[list[int]]:
+    """The sample indices of each epoch of a one-process training of ``cfg`` on ``dataset``, in
+    the trainer's order (``dipe.train.sampling.epoch_indices``; endless: epochs 0, 1, ...)."""
+    from dipe.train.sampling import epoch_indices
+    from dipe.train.schedule import steps_per_epoch
+
+    steps = steps_per_epoch(cfg.train, len(dataset), cfg.batch_size)
+    epoch = 0
+    while True:
+        yield epoch_indices(len(dataset), cfg.train.draws_seed, epoch, 0, 1, steps * cfg.batch_size)
+        epoch += 1
 
 
 def batch_to_device(batch: Mapping[str, Any], device: Any) -> Any:

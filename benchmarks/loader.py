@@ -12,6 +12,10 @@ a temporary folder (one drive of 1242x375 JPEG frames, quality 92, photo-like te
   start-up and the shared-memory hand-over included);
 - what crosses the worker boundary: the images' dtype (whatever the dataset returns: float32, or
   uint8 where the conversion happens on the device) and bytes per sample;
+- ``training_order`` (the ``mini`` world): every sample of one whole ``mini`` training in the
+  trainer's order (``train.epochs`` epochs), from a fresh dataset, with the frame cache off
+  (``data.frame_cache_mib: 0``) and at the profile's budget: CPU ms per sample, and the cache's
+  hits and misses (frames read from disk);
 - ``to_device``: the cost per sample of ``dipe.train.tasks.to_device`` on a collated batch of 8
   (on the CPU: the uint8 -> float conversion where the loader hands over uint8, else ~ nothing).
 """
@@ -26,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.common import REPO, Settings, batch_to_device, mini_config, table, timed
+from benchmarks.common import REPO, Settings, batch_to_device, mini_config, table, timed, training_epochs
 
 NAME = "loader"
 KITTI_SIZE = (1242, 375)
@@ -126,6 +130,26 @@ def dataloader(dataset: Any, samples: int, workers: int) -> dict:
             "main_process_cpu_ms_per_sample": 1e3 * main_cpu / seen}
 
 
+def training_order(cfg: Any, settings: Settings) -> list[dict]:
+    """One training's samples in the trainer's order, cache off and on (fresh datasets)."""
+    from dipe.data import build_dataset
+
+    rows = []
+    for budget in (0.0, cfg.data.frame_cache_mib):
+        dataset = build_dataset(mini_config(f"data.frame_cache_mib={budget}"), "train")
+        epochs = training_epochs(cfg, dataset)
+        order = [i for _ in range(1 if settings.quick else cfg.train.epochs) for i in next(epochs)]
+        cpu = time.process_time()
+        for i in order:
+            dataset[i]
+        cpu = time.process_time() - cpu
+        rows.append({"frame_cache_mib": budget, "samples": len(order),
+                     "cpu_ms_per_sample": 1e3 * cpu / len(order),
+                     "cache_hits": dataset.cache.hits, "cache_misses": dataset.cache.misses,
+                     "cache_mib_held": dataset.cache.nbytes / 2 ** 20})
+    return rows
+
+
 def conversion(dataset: Any, settings: Settings) -> dict:
     from dipe.train.validate import collate
 
@@ -153,6 +177,7 @@ def measure(name: str, cfg: Any, settings: Settings) -> dict:
 
 def run(settings: Settings) -> dict:
     worlds = [measure("mini synthetic (PNG 416x128)", mini_config(), settings)]
+    worlds[0]["training_order"] = training_order(mini_config(), settings)
     if not settings.quick:
         with tempfile.TemporaryDirectory(prefix="bench_loader_") as tmp:
             write_kitti_world(Path(tmp), frames=24)
@@ -169,6 +194,12 @@ def report(result: dict) -> str:
         rows.append([w["world"], w["size"], w["image_dtype"], f"{w['bytes_per_sample'] / 2 ** 20:.2f}",
                      f"{w['in_process']['samples_per_cpu_second']:.1f}", loaders,
                      f"{w['to_device']['cpu_ms_per_sample']:.2f}"])
+    order = [[f"{r['frame_cache_mib']:g}", r["samples"], f"{r['cpu_ms_per_sample']:.1f}",
+              f"{r['cache_hits']} / {r['cache_misses']}", f"{r['cache_mib_held']:.1f}"]
+             for w in result["worlds"] for r in w.get("training_order", [])]
     return ("training samples (frames 0,-1,+1, jitter, flip, 4 scales)\n" + table(
         rows, ["world", "size", "dtype", "MiB/sample", "per CPU-s (1 worker)", "DataLoader",
-               "to_device ms/sample"]))
+               "to_device ms/sample"])
+            + "\none mini training's samples in the trainer's order (mini world)\n" + table(
+                order, ["frame cache MiB", "samples", "CPU ms/sample", "frame hits / misses",
+                        "MiB held"]))

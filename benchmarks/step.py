@@ -31,7 +31,8 @@ from __future__ import annotations
 
 from typing import Any, Iterator
 
-from benchmarks.common import SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table
+from benchmarks.common import (SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table,
+                               training_epochs)
 
 NAME = "step"
 
@@ -63,21 +64,21 @@ def build(cfg: Any, device: Any) -> tuple[Any, Any]:
 
 
 def batches(cfg: Any, device: Any) -> Iterator[Any]:
-    """Endless training batches from a DataLoader configured like the trainer's (collated, not
-    yet on the device)."""
-    import torch
-    from torch.utils.data import DataLoader, RandomSampler
+    """Endless training batches (collated, not yet on the device) as the trainer draws them: a
+    DataLoader per epoch configured like the trainer's (the profile's ``data.num_workers``, its
+    collate) over the trainer's sample order, from a fresh dataset, so its frame cache starts
+    empty as a training's does."""
+    from torch.utils.data import DataLoader
 
     from dipe.data import build_dataset, worker_init_fn
+    from dipe.train.sampling import IndexSampler
     from dipe.train.validate import collate
 
     dataset = build_dataset(cfg, "train")
-    sampler = RandomSampler(dataset, replacement=True, num_samples=10 ** 6,
-                            generator=torch.Generator().manual_seed(0))
-    loader = DataLoader(dataset, batch_size=cfg.batch_size, sampler=sampler, drop_last=True,
-                        num_workers=cfg.data.num_workers, collate_fn=collate,
-                        pin_memory=str(device).startswith("cuda"), worker_init_fn=worker_init_fn)
-    return iter(loader)
+    for indices in training_epochs(cfg, dataset):
+        yield from DataLoader(dataset, batch_size=cfg.batch_size, sampler=IndexSampler(indices),
+                              drop_last=True, num_workers=cfg.data.num_workers, collate_fn=collate,
+                              pin_memory=str(device).startswith("cuda"), worker_init_fn=worker_init_fn)
 
 
 def network_outputs(module: Any, batch: Any) -> tuple[list, dict]:

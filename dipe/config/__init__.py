@@ -142,6 +142,9 @@ class DataConfig:
     truth: str = "truth"  # the synthetic world's dense truth (kitti_raw/<drive>.npz: semantic, depth)
     image_ext: Literal[".png", ".jpg"] = ".png"
     num_workers: int = setting(0, **bounds(0))
+    # memory per dataset for frames decoded and resized once (dipe.data.frame_cache; shared out
+    # among the workers; the items are the same bytes with or without it; 0: off)
+    frame_cache_mib: float = setting(512.0, **bounds(0))
     folder: FolderDataConfig = field(default_factory=FolderDataConfig)
     # how images are resized to the network and down the pyramid: lanczos = Pillow's Lanczos,
     # each level from the one above (the authors'); area = OpenCV area averaging, 2x2 box pyramid

@@ -38,6 +38,7 @@ from dipe.data.augment import build_pyramid, jitter_uint8, flip_intrinsics, resi
 from dipe.data.calib import Camera, normalised_intrinsics
 from dipe.data.cityscapes import NOMINAL_K_NORMALISED, CityscapesSource, crop_bottom
 from dipe.data.errors import DataError, dataset_missing, split_missing
+from dipe.data.frame_cache import FrameCache
 from dipe.data.images import read_bgr, resize_image
 from dipe.data.kitti import KittiRawSource
 from dipe.data.odometry import OdometrySource
@@ -94,11 +95,14 @@ class FrameDataset(Dataset):
     """Training/validation items of one split, from any FrameSource (one code path for every
     format, the synthetic world included)."""
 
-    def __init__(self, source: FrameSource, options: DatasetOptions) -> None:
+    def __init__(self, source: FrameSource, options: DatasetOptions, cache_bytes: int = 0) -> None:
+        """``cache_bytes``: memory for frames read once and kept at network size
+        (``dipe.data.frame_cache``; items are the same bytes with or without it; 0: off)."""
         if options.offsets[0] != 0:
             raise ValueError(f"FrameDataset: the first frame must be the target 0, got {options.offsets}")
         self.source = source
         self.options = options
+        self.cache = FrameCache(cache_bytes)
 
     def __len__(self) -> int:
         return len(self.source)
@@ -115,6 +119,20 @@ class FrameDataset(Dataset):
                 f"(split line {self.source.line(index).where()})")
         return image
 
+    def _network_frame(self, path: Path, camera: Camera, index: int
+                       ) -> tuple[np.ndarray, tuple[int, int]]:
+        """(H,W,3) uint8 BGR resized to network size and the on-disk size (W0,H0): from the
+        cache, or read, checked, resized and offered to it."""
+        cached = self.cache.get(path)
+        if cached is not None:
+            return cached
+        opts = self.options
+        image = self._read(path, camera, index)
+        frame = resize_image(image, opts.height, opts.width, opts.resize)
+        size = (image.shape[1], image.shape[0])
+        self.cache.put(path, frame, size)
+        return frame, size
+
     def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
                 ) -> tuple[np.ndarray, tuple[int, int]]:
         """(F,H,W,3) uint8 RGB at network size (flipped if ``flip``), and the on-disk size (W0,H0)."""
@@ -122,13 +140,13 @@ class FrameDataset(Dataset):
         stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
         size = None
         for i, path in enumerate(paths):
-            image = self._read(path, camera, index)
+            frame, frame_size = self._network_frame(path, camera, index)
             if size is None:
-                size = (image.shape[1], image.shape[0])
-            elif (image.shape[1], image.shape[0]) != size:
-                raise DataError(f"{path}: image is {image.shape[1]}x{image.shape[0]}, the target "
+                size = frame_size
+            elif frame_size != size:
+                raise DataError(f"{path}: image is {frame_size[0]}x{frame_size[1]}, the target "
                                 f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
-            stack[i] = resize_image(image, opts.height, opts.width, opts.resize)
+            stack[i] = frame
         flat = stack.reshape(-1, opts.width, 3)
         cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
         if flip:
@@ -315,4 +333,6 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         K_normalised=fixed_intrinsics(cfg),
     )
     source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)
-    return FrameDataset(source, options)
+    # each process that reads (the main one, or every DataLoader worker) has its own cache
+    cache_bytes = int(cfg.data.frame_cache_mib * 2**20) // max(1, cfg.data.num_workers)
+    return FrameDataset(source, options, cache_bytes=cache_bytes)
