@@ -96,7 +96,8 @@ else:
 # (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4); `b2` Baseline II;
 # `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
 # 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter; `gn` the gradient
-# norm recorded; `clip025` the gradient norm clipped to 0.25. What they found:
+# norm recorded; `clip025` the gradient norm clipped to 0.25; `ds_sI_dJ` seed I's initial weights
+# with seed J's draws (`train.data_seed`). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -154,7 +155,28 @@ else:
 #    background 0.211 / 0.256 / 0.216 against 0.231 / 0.300 / 0.226; but DiPE w/o Ol. m. (0.327 /
 #    0.348 against 0.330 / 0.308) and Baseline II seed 0 (0.410 against 0.386) do not gain, and
 #    both still swing (to 0.554 and 0.635 at step 36). `results/probes/clip_grad_norm_eval.json`.
-# 9. Rows of one seed share their initial weights and data order, so the rows of a table are
+# 9. **Neither the initial weights nor the draws alone make a seed good or bad** (ninth panel;
+#    `train.data_seed` sets what training draws, i.e. the sample order, flips, colour jitter and
+#    the automask's tie-breaking noise, apart from the initial weights of `train.seed`; unset, it
+#    is `seed`, so `pt150_s*`, the committed runs, are the matched pairs). DiPE's validation abs rel
+#    at step 72, initial weights of seed I (rows) with the draws of seed J (columns):
+#
+#    | weights \ draws | 0 | 1 | 2 |
+#    |---|---|---|---|
+#    | 0 | 0.322 | 0.357 | 0.311 |
+#    | 1 | 0.310 | 0.363 | - |
+#    | 2 | 0.316 | 0.304 | 0.296 |
+#
+#    Seed 1's draws give the two worst ends, but 0.304 with seed 2's weights, and seed 1's weights
+#    end at 0.310 with seed 0's draws: the end of a run is an interaction of the two, not a batch
+#    sequence or an initialisation to avoid. `ds_s1_d1` (`data_seed` set equal to the seed, in the
+#    table only) reproduces the pipeline's `dipe_seed1` curve to every digit. One pattern we cannot
+#    explain: the three matched runs had moved by step 12 (0.458-0.483, from 0.495) and then swung
+#    (to 0.52, 0.49, 0.40), while all five mixed runs stood still for 12 steps (0.491-0.496) and
+#    then fell without a swing (no rise above 0.008). No code path ties the two seeds (each
+#    stream is seeded from its own hash: `dipe.train.sampling.derived_seed`), and a pattern found
+#    after looking, in eight runs, may be chance; more seeds of both kinds would tell.
+# 10. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
 
 # %%
@@ -185,9 +207,12 @@ panels = {
                                                                 "r_clip025_s1", "r_clip025_s2",
                                                                 "r_clip025_b2w_s0", "r_clip025_b2w_s1",
                                                                 "r_clip025_b2_s0"],
+    "DiPE: seed I's weights with seed J's draws (ds_sI_dJ)": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
+                                                             "r_ds_s0_d1", "r_ds_s0_d2", "r_ds_s1_d0",
+                                                             "r_ds_s2_d0", "r_ds_s2_d1"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
-              "r_nojit_s0", "r_nojit_s1"]
+              "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
 probes = {title: load_probes(probe_dir, names) for title, names in panels.items()}
 display(Image(data=figure_png(probes_figure(probes))))
 display(Markdown(probes_markdown([p for group in probes.values() for p in group]
