@@ -155,27 +155,30 @@ else:
 #    background 0.211 / 0.256 / 0.216 against 0.231 / 0.300 / 0.226; but DiPE w/o Ol. m. (0.327 /
 #    0.348 against 0.330 / 0.308) and Baseline II seed 0 (0.410 against 0.386) do not gain, and
 #    both still swing (to 0.554 and 0.635 at step 36). `results/probes/clip_grad_norm_eval.json`.
-# 9. **Neither the initial weights nor the draws alone make a seed good or bad** (ninth panel;
+# 9. **A seed's initial weights carry more of its end than its draws** (ninth and tenth panels;
 #    `train.data_seed` sets what training draws, i.e. the sample order, flips, colour jitter and
-#    the automask's tie-breaking noise, apart from the initial weights of `train.seed`; unset, it
-#    is `seed`, so `pt150_s*`, the committed runs, are the matched pairs). DiPE's validation abs rel
-#    at step 72, initial weights of seed I (rows) with the draws of seed J (columns):
+#    the automask's tie-breaking noise, apart from the initial weights of `train.seed`, here the
+#    decoders' (the encoder is the shared pretrained one); unset, it is `seed`, so `pt150_s*`, the
+#    committed runs, are the matched pairs 0-2). DiPE's validation abs rel at step 72, initial
+#    weights of seed I (rows) with the draws of seed J (columns):
 #
-#    | weights \ draws | 0 | 1 | 2 |
-#    |---|---|---|---|
-#    | 0 | 0.322 | 0.357 | 0.311 |
-#    | 1 | 0.310 | 0.363 | - |
-#    | 2 | 0.316 | 0.304 | 0.296 |
+#    | weights \ draws | 0 | 1 | 2 | 3 | 4 | mean |
+#    |---|---|---|---|---|---|---|
+#    | 0 | 0.322 | 0.357 | 0.311 | 0.321 | - | 0.328 |
+#    | 1 | 0.310 | 0.363 | - | - | - | 0.337 |
+#    | 2 | 0.316 | 0.304 | 0.296 | - | - | 0.305 |
+#    | 3 | 0.427 | - | - | 0.407 | 0.362 | 0.398 |
+#    | 4 | - | - | - | 0.397 | 0.335 | 0.366 |
 #
-#    Seed 1's draws give the two worst ends, but 0.304 with seed 2's weights, and seed 1's weights
-#    end at 0.310 with seed 0's draws: the end of a run is an interaction of the two, not a batch
-#    sequence or an initialisation to avoid. `ds_s1_d1` (`data_seed` set equal to the seed, in the
-#    table only) reproduces the pipeline's `dipe_seed1` curve to every digit. One pattern we cannot
-#    explain: the three matched runs had moved by step 12 (0.458-0.483, from 0.495) and then swung
-#    (to 0.52, 0.49, 0.40), while all five mixed runs stood still for 12 steps (0.491-0.496) and
-#    then fell without a swing (no rise above 0.008). No code path ties the two seeds (each
-#    stream is seeded from its own hash: `dipe.train.sampling.derived_seed`), and a pattern found
-#    after looking, in eight runs, may be chance; more seeds of both kinds would tell.
+#    Seed 2's weights end at 0.296-0.316 under three draws and seed 3's at 0.362-0.427 under
+#    three; the draws move a run by a few hundredths around its weights' level (seed 0's weights:
+#    0.311-0.357 under four). Seed 3's draws are not bad (0.321 with seed 0's weights). The
+#    matched runs of seeds 0-4 end at 0.322 / 0.363 / 0.296 / 0.407 / 0.335 (mean 0.344, std
+#    0.042): the pipeline's three seeds are the luckier ones. Swings come with either kind of
+#    pair (a rise of 0.07-0.13 in the matched 0-3 and in weights 3 with draws 0). `ds_s1_d1`
+#    (`data_seed` set equal to the seed, in the table only) reproduces the pipeline's
+#    `dipe_seed1` curve to every digit. So a shared start for the decoders too, not only the
+#    encoder, is the lever this points to for the seed spread.
 # 10. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
 
@@ -207,9 +210,11 @@ panels = {
                                                                 "r_clip025_s1", "r_clip025_s2",
                                                                 "r_clip025_b2w_s0", "r_clip025_b2w_s1",
                                                                 "r_clip025_b2_s0"],
-    "DiPE: seed I's weights with seed J's draws (ds_sI_dJ)": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
-                                                             "r_ds_s0_d1", "r_ds_s0_d2", "r_ds_s1_d0",
-                                                             "r_ds_s2_d0", "r_ds_s2_d1"],
+    "DiPE: seed I's weights with seed J's draws, I, J in 0-2": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
+                                                               "r_ds_s0_d1", "r_ds_s0_d2", "r_ds_s1_d0",
+                                                               "r_ds_s2_d0", "r_ds_s2_d1"],
+    "DiPE: seed I's weights with seed J's draws, seeds 3, 4": ["r_ds_s3_d3", "r_ds_s3_d4", "r_ds_s3_d0",
+                                                              "r_ds_s4_d4", "r_ds_s4_d3", "r_ds_s0_d3"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
