@@ -83,6 +83,10 @@ profiles:
       steps: 150
       batch_size: 8
       learning_rate: 1.0e-3
+      # skip: 1x1 class scores from the encoder's features, only encoder.pt is written; decoder
+      # (with train.decoder_weights: runs/mini/pretrain/decoder.pt) also starts every depth
+      # decoder, and failed 2 of 3 DiPE seeds (probes r_decpt_*; README, "How mini starts")
+      head: skip
     evaluate:
       bootstrap_samples: 1000
       benchmark_scale_images: 60

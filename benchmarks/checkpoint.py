@@ -45,14 +45,11 @@ def run(settings: Settings) -> dict:
     import torch
 
     from dipe.io import atomic_write_bytes
-    from dipe.train.state import make_checkpoint
+    from dipe.train.state import make_checkpoint, scheduler_state
 
     cfg = mini_config()
     module, optimizer = _after_one_adam_step(cfg)
-    scheduler = {"kind": "multistep", "base_lr": cfg.train.learning_rate,
-                 "milestones": list(cfg.train.lr_milestones), "gamma": cfg.train.lr_gamma,
-                 "warmup_steps": cfg.train.lr_warmup_steps, "epoch": 1,
-                 "lr": cfg.train.learning_rate}
+    scheduler = scheduler_state(cfg.train, 1, cfg.train.learning_rate)
 
     def build():
         return make_checkpoint(epoch=1, step=cfg.train.steps_per_epoch, nets=module.nets,

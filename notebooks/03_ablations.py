@@ -97,7 +97,9 @@ else:
 # `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
 # 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter; `gn` the gradient
 # norm recorded; `clip025` the gradient norm clipped to 0.25; `ds_sI_dJ` seed I's initial weights
-# with seed J's draws (`train.data_seed`). What they found:
+# with seed J's draws (`train.data_seed`); `decpt` the encoder and the depth decoder's levels
+# pretrained together (`pretrain.head: decoder`; `$PRETRAIN` in their settings is the folder that
+# `python -m dipe pretrain --set pretrain.head=decoder` writes). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -181,6 +183,31 @@ else:
 #    encoder, is the lever this points to for the seed spread.
 # 10. Rows of one seed share their initial weights and data order, so the rows of a table are
 #    paired comparisons; the spread over seeds is in the tables (mean ± std).
+# 11. **A pretrained decoder is not the shared start either** (eleventh panel, `decpt_s*`):
+#    `pretrain.head: decoder` trains the encoder with the depth network's own U-Net decoder (one
+#    19-class head at full resolution, 150 steps as the pipeline's pretraining; validation pixel
+#    accuracy 0.807, mean IoU 0.347, against 0.770 / 0.353 with the skip head) and writes the
+#    decoder's five levels, which `train.decoder_weights` loads (the disparity heads and the pose
+#    network still start from the seed). DiPE from it ends at 0.331 / 0.744 / 2.32 on validation
+#    (seeds 0 / 1 / 2; the pipeline's start: 0.322 / 0.363 / 0.296): seed 0 as before, seed 1
+#    swings at step 36 and stays, seed 2 never learns. Both failures are in the near band (table
+#    below): seed 1 puts the road in front of the car at the depth floor (70x too near after median
+#    scaling), seed 2 puts it 7x too far. The decoder's semantic features give the fresh disparity
+#    head a structured but wrong first depth map (step-0 abs rel 1.4-2.7 against 0.49 for the flat
+#    map of a default decoder), and the photometric objective does not bring the near road back
+#    from it in 72 steps.
+# 12. **Where the committed runs' error is** (table below; `tools/probe_depth_bands.py`, the
+#    evaluator's Eigen rules, each band's contribution to the Eigen abs rel, which add up to it;
+#    in brackets the band's median log(pred/gt), below 0 meaning too near). The road and cars
+#    within 8 m (27 % of the pixels) and at 8-15 m (41 %) carry 0.186 of DiPE's 0.301; the band
+#    beyond 30 m (10 %) is put 1.6-2.3x too near in every run, the depth-supervised DORN-style row
+#    too (-0.56), so a short training at 192x64 does not resolve the far scene whatever supervises
+#    it. In every monocular run the network's raw depth at the bottom of the image (the nearest
+#    road) sits within 1.1-1.7x of the depth floor (`min_depth` 0.1; the sigmoid at 0.6-0.9,
+#    where a logit step moves the depth least), and its whole raw range spans only 4-30x. The
+#    depth-supervised row, with ground truth at every valid pixel, ends at 0.276 (no median
+#    scaling) after the same 72 steps: within the monocular runs' 0.265-0.390, and above the 0.20
+#    that issue 12 asks of DiPE.
 
 # %%
 from IPython.display import Markdown
@@ -215,6 +242,8 @@ panels = {
                                                                "r_ds_s2_d0", "r_ds_s2_d1"],
     "DiPE: seed I's weights with seed J's draws, seeds 3, 4": ["r_ds_s3_d3", "r_ds_s3_d4", "r_ds_s3_d0",
                                                               "r_ds_s4_d4", "r_ds_s4_d3", "r_ds_s0_d3"],
+    "DiPE from the pretrained encoder (pt150) or encoder + decoder (decpt)": [
+        "r_pt150_s0", "r_pt150_s1", "r_pt150_s2", "r_decpt_s0", "r_decpt_s1", "r_decpt_s2"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
@@ -222,6 +251,20 @@ probes = {title: load_probes(probe_dir, names) for title, names in panels.items(
 display(Image(data=figure_png(probes_figure(probes))))
 display(Markdown(probes_markdown([p for group in probes.values() for p in group]
                                  + load_probes(probe_dir, table_only))))
+
+# %% [markdown]
+# Where the error is (items 11 and 12): each ground-truth depth band's contribution to the Eigen
+# abs rel, the band's median log(pred/gt) in brackets, and the network's raw depth at the bottom
+# tenth of the rows against the image's median (`results/probes/depth_bands_*.json`).
+
+# %%
+import json
+
+from dipe.report.probes import depth_bands_markdown
+
+for name in ("depth_bands_committed.json", "depth_bands_decpt.json"):
+    bands = json.loads((probe_dir / name).read_text())
+    display(Markdown(f"**{bands['what']}**\n\n" + depth_bands_markdown(bands)))
 
 # %% [markdown]
 # The recipe these measurements chose, as the `mini` profile resolves it:

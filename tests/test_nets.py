@@ -231,6 +231,52 @@ def test_predict_poses_all_stacks_frames_in_temporal_order():
         predict_poses(StubPoseNet(2, 1), frames, [0, -2, -1, 1, 2], "all")
 
 
+def test_decoder_stages_load_into_every_depth_decoder_and_leave_heads_and_pose_alone(tmp_path):
+    """A segmentation decoder's levels (19 raw scores at scale 0) start the disparity decoder of
+    four sigmoid heads and the ordinal decoder: their levels become equal to the file's, their heads
+    and the pose network keep what the seed gave them."""
+    from dipe.nets import DepthDecoder
+
+    torch.manual_seed(3)
+    source = DepthDecoder(ResnetEncoder(18).num_ch_enc, scales=(0,), out_channels=19, sigmoid=False)
+    stages = source.stages_state_dict()
+    assert stages and all(k.startswith("stages.") for k in stages)
+    assert not any(k.startswith("heads.") for k in stages)
+    path = tmp_path / "decoder.pt"
+    torch.save(stages, path)
+    for method in (MethodConfig(), MethodConfig(supervision="depth", frames=[0], masks=[], ordinal_bins=8)):
+        torch.manual_seed(0)
+        fresh = build_models(method)
+        torch.manual_seed(0)
+        started = build_models(method, decoder_weights=str(path))
+        state, fresh_state = started.depth.decoder.state_dict(), fresh.depth.decoder.state_dict()
+        for key, value in state.items():
+            if key.startswith("stages."):
+                assert torch.equal(value, stages[key]) and not torch.equal(value, fresh_state[key]), key
+            else:
+                assert torch.equal(value, fresh_state[key]), key  # the heads: the seed's
+        assert torch.equal(started.depth.encoder.conv1.weight, fresh.depth.encoder.conv1.weight)
+        if method.supervision == "mono":
+            for key, value in started.pose.state_dict().items():
+                assert torch.equal(value, fresh.pose.state_dict()[key]), key
+
+
+def test_bad_decoder_weights_are_reported_with_the_file_and_key(tmp_path):
+    from dipe.nets import DepthDecoder
+
+    with pytest.raises(FileNotFoundError, match="nothere.pt"):
+        build_models(MethodConfig(), decoder_weights=str(tmp_path / "nothere.pt"))
+    # levels of a decoder over ResNet-50's channels do not fit ResNet-18's
+    wide = DepthDecoder(ResnetEncoder(50).num_ch_enc, scales=(0,)).stages_state_dict()
+    torch.save(wide, tmp_path / "wide.pt")
+    with pytest.raises(ValueError, match=r"wide\.pt: key .stages\.\d\.\w+\.conv\.weight. has shape"):
+        build_models(MethodConfig(), decoder_weights=str(tmp_path / "wide.pt"))
+    whole = DepthDecoder(ResnetEncoder(18).num_ch_enc).state_dict()  # heads included
+    torch.save(whole, tmp_path / "whole.pt")
+    with pytest.raises(ValueError, match=r"whole\.pt.*unexpected keys \['heads\.0"):
+        build_models(MethodConfig(), decoder_weights=str(tmp_path / "whole.pt"))
+
+
 def test_build_models_per_supervision_and_pose_input():
     stereo = build_models(MethodConfig(supervision="stereo", frames=[0]))
     assert isinstance(stereo.depth, DepthNet) and stereo.pose is None

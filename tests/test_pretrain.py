@@ -81,11 +81,12 @@ def test_pretrain_config_is_validated():
 
 
 @pytest.mark.slow
-def test_pretrain_trains_writes_an_encoder_that_the_nets_load(tmp_path):
+def test_pretrain_trains_writes_an_encoder_and_decoder_levels_that_the_nets_load(tmp_path):
     kitti_world(tmp_path, frames=6)
     _write_truth(tmp_path)
-    cfg = make_cfg(tmp_path, f"paths.runs={tmp_path / 'runs'}", "pretrain.steps=16",
-                   "pretrain.batch_size=3", "pretrain.log_every=4", "pretrain.learning_rate=1e-3")
+    runs = f"paths.runs={tmp_path / 'runs'}"
+    cfg = make_cfg(tmp_path, runs, "pretrain.steps=16", "pretrain.batch_size=3", "pretrain.log_every=4",
+                   "pretrain.learning_rate=1e-3")
     result = pretrain(cfg, progress=False)
     # the same two classes everywhere: the cross-entropy must fall well below its start
     assert result.losses[-1] < 0.5 * result.losses[0]
@@ -93,6 +94,7 @@ def test_pretrain_trains_writes_an_encoder_that_the_nets_load(tmp_path):
     paths = pretrain_paths(cfg)
     state = torch.load(paths["encoder"], weights_only=True)
     assert "conv1.weight" in state and "layer4.1.bn2.running_var" in state
+    assert result.decoder is None and not paths["decoder"].exists()  # the skip head: no decoder
     assert not list(paths["dir"].glob("*.tmp*"))  # written through a temporary name
     assert json.loads(paths["metrics"].read_text())["steps"] == 16
 
@@ -104,6 +106,35 @@ def test_pretrain_trains_writes_an_encoder_that_the_nets_load(tmp_path):
         assert torch.equal(depth_state[key], value), key
     pose_conv1 = models.pose.encoder.conv1.weight
     assert torch.allclose(pose_conv1, state["conv1.weight"].repeat(1, 2, 1, 1) / 2)
+
+    # the decoder head also writes the U-Net's levels, which start the depth decoder
+    decoder_cfg = make_cfg(tmp_path, runs, "pretrain.steps=8", "pretrain.batch_size=3",
+                           "pretrain.log_every=4", "pretrain.head=decoder",
+                           "train.height=64", "train.width=128")  # reflection pads need 2x4 at 1/32
+    result = pretrain(decoder_cfg, progress=False)
+    assert result.losses[-1] < 0.5 * result.losses[0]
+    assert result.decoder == str(paths["decoder"])
+    stages = torch.load(paths["decoder"], weights_only=True)
+    assert "stages.0.fuse.conv.weight" in stages and not any(k.startswith("heads.") for k in stages)
+    models = build_models(cfg.method, weights=str(paths["encoder"]), decoder_weights=str(paths["decoder"]))
+    decoder_state = models.depth.decoder.state_dict()
+    for key, value in stages.items():
+        assert torch.equal(decoder_state[key], value), key
+    # a later skip-head pretraining into the same folder leaves no stale decoder behind
+    pretrain(make_cfg(tmp_path, runs, "pretrain.steps=1", "pretrain.batch_size=2"), progress=False)
+    assert not paths["decoder"].exists()
+
+
+def test_cli_refuses_decoder_weights_that_a_skip_head_pretraining_would_not_write(tmp_path, capsys):
+    from dipe.cli import main as cli_main
+
+    runs = tmp_path / "runs"
+    assert cli_main(["pretrain", "--params", str(PARAMS), "--profile", "smoke", "--set",
+                     f"paths.runs={runs}", "--set", f"train.decoder_weights={runs}/smoke/pretrain/decoder.pt",
+                     "--set", "pretrain.head=skip"]) != 0
+    err = capsys.readouterr().err
+    assert "train.decoder_weights" in err and "pretrain.head = 'skip'" in err, err
+    assert not (runs / "smoke" / "pretrain").exists()
 
 
 def test_cli_skips_a_profile_that_does_not_start_from_the_pretrained_file(tmp_path, capsys):

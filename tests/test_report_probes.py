@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from dipe.report.probes import load_probe, load_probes, probes_figure, probes_markdown
+from dipe.report.probes import (depth_bands_markdown, load_probe, load_probes, probes_figure,
+                                probes_markdown)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -52,3 +53,48 @@ def test_the_probes_the_ablations_notebook_shows_are_committed():
     assert len(names) >= 10
     for probe in load_probes(REPO / "results" / "probes", names):
         assert probe.steps[0] == 0 and probe.steps[-1] >= 72
+
+
+def test_depth_band_sums_by_hand_add_up_to_the_image_abs_rel():
+    import importlib.util
+
+    import numpy as np
+
+    spec = importlib.util.spec_from_file_location("probe_depth_bands", REPO / "tools" / "probe_depth_bands.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    band_sums, sigmoid_of_depth = tool.band_sums, tool.sigmoid_of_depth
+
+    gt = np.array([2.0, 4.0, 10.0, 20.0, 40.0, 80.0])
+    pred = np.array([3.0, 4.0, 5.0, 20.0, 20.0, 40.0])
+    sums, counts = band_sums(gt, pred, edges=(0, 8, 15, 30, 80))
+    # |3-2|/2 = 0.5 and 0 in 0-8 m; 0.5 in 8-15; 0 in 15-30; 0.5 + 0.5 in 30-80 (80 m is the cap)
+    assert sums.tolist() == [0.5, 0.5, 0.0, 1.0] and counts.tolist() == [2, 1, 1, 2]
+    assert sums.sum() / gt.size == pytest.approx(np.mean(np.abs(pred - gt) / gt))
+    # the sigmoid of the range ends and of the midpoint disparity
+    assert sigmoid_of_depth(np.array([0.1, 100.0]), 0.1, 100.0) == pytest.approx([1.0, 0.0])
+    assert sigmoid_of_depth(np.array([1 / (0.01 + 0.5 * 9.99)]), 0.1, 100.0) == pytest.approx([0.5])
+
+
+def test_depth_bands_table_has_a_row_per_run_and_a_cell_per_band():
+    band = {"abs_rel_contribution": 0.1, "median_log_pred_over_gt": -0.5}
+    empty = {"abs_rel_contribution": 0.0, "median_log_pred_over_gt": None}
+    table = depth_bands_markdown({"bands_m": [0, 8, 80], "runs": [
+        {"variant": "dipe", "abs_rel": 0.2, "bands": [band, empty],
+         "raw_depth_median_bottom_tenth": 0.114, "raw_depth_median": 0.302}]})
+    lines = table.splitlines()
+    assert lines[0] == "| run | abs rel | 0-8 m | 8-80 m | raw depth: bottom rows / median |"
+    assert lines[2] == "| `dipe`  | 0.200 | 0.100 (-0.50) | - | 0.114 / 0.302 |"
+
+
+def test_the_depth_band_probes_the_notebook_shows_add_up():
+    for name in ("depth_bands_committed.json", "depth_bands_decpt.json"):
+        results = json.loads((REPO / "results" / "probes" / name).read_text())
+        assert results["runs"]
+        for run in results["runs"]:
+            total = sum(b["abs_rel_contribution"] for b in run["bands"])
+            assert total == pytest.approx(run["abs_rel"], abs=1e-9), (name, run["variant"])
+    # the committed runs' abs rel is the evaluator's (results/metrics/eigen), by another route
+    for run in json.loads((REPO / "results" / "probes" / "depth_bands_committed.json").read_text())["runs"]:
+        metrics = json.loads((REPO / "results" / "metrics" / "eigen" / f"{run['variant']}.json").read_text())
+        assert run["abs_rel"] == pytest.approx(metrics["metrics"]["abs_rel"], abs=1e-6), run["variant"]

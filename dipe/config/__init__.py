@@ -262,6 +262,10 @@ class TrainConfig:
     lr_milestone_fractions: Optional[list[float]] = None
     lr_gamma: float = setting(0.2, **bounds(0, 1, lo_open=True))
     weights: str = "imagenet"  # imagenet | scratch | <path to a torchvision-layout state dict>
+    # the depth decoder's five levels (not its heads): None, PyTorch's default initialisation
+    # (the authors'); or the stages file that `python -m dipe pretrain` writes with
+    # pretrain.head: decoder (<paths.runs>/<profile>/pretrain/decoder.pt)
+    decoder_weights: Optional[str] = None
     outlier_warmup_steps: int = setting(0, **bounds(0))  # steps before the outlier mask switches on
     # linear learning-rate warm-up over the first N optimisation steps (0: none, the authors'
     # code); step k (0-based) uses learning_rate(epoch) * (k + 1) / N
@@ -321,6 +325,11 @@ class PretrainConfig:
     # semantic segmentation of the KITTI training split's left frames (the world's truth labels)
     # at train.height x train.width; `python -m dipe pretrain` writes
     # <paths.runs>/<profile>/pretrain/encoder.pt, which train.weights may name
+    # head: "skip", 1x1 class scores from each of the encoder's five features, summed (what is
+    # learnt sits in the encoder); "decoder", the depth network's U-Net decoder with one class-score
+    # head at full resolution, whose five levels are also written (decoder.pt, which
+    # train.decoder_weights may name): every training then starts its depth decoder from them
+    head: Literal["skip", "decoder"] = "skip"
     steps: int = setting(300, **bounds(1))
     batch_size: int = setting(8, **bounds(1))
     learning_rate: float = setting(1e-3, **bounds(0, lo_open=True))

@@ -12,8 +12,11 @@ the authors' released checkpoints.
 ``weights``: ``scratch`` (He initialisation), ``imagenet`` (torchvision's official file through
 ``torch.hub``, SHA-256 prefix checked; downloaded only if not cached) or a path to a local
 torchvision-layout ResNet state dict. Both encoders get them (the pose encoder's first
-convolution repeated per frame and divided by the frame count). Decoders always start from
-PyTorch's default initialisation.
+convolution repeated per frame and divided by the frame count). ``decoder_weights``: None
+(PyTorch's default initialisation) or a path to the ``stages.*`` of a U-Net depth decoder
+(``DepthDecoder.stages_state_dict``), loaded into the depth decoder's five levels (the ordinal
+model's too); the disparity (or ordinal) heads and the pose decoder always start from PyTorch's
+default initialisation.
 
 Depends on ``dipe.io`` and ``dipe.geometry`` (pure tensor functions: depth from disparity, poses).
 """
@@ -29,7 +32,8 @@ from dipe.nets.authors import load_authors_checkpoint, save_authors_checkpoint
 from dipe.nets.depth import DepthDecoder, DepthNet, OrdinalDepthNet
 from dipe.nets.pose import PoseDecoder, PoseNet, pose_frame_counts, predict_poses
 from dipe.nets.resnet import ResnetEncoder
-from dipe.nets.weights import IMAGENET_URLS, encoder_state_dict, fetch_imagenet_state_dict
+from dipe.nets.weights import (IMAGENET_URLS, decoder_state_dict, encoder_state_dict,
+                               fetch_imagenet_state_dict)
 
 if TYPE_CHECKING:
     from dipe.config import MethodConfig
@@ -69,8 +73,10 @@ def _encoder(num_layers: int, num_input_images: int, state, source: str) -> Resn
     return encoder
 
 
-def build_models(method: "MethodConfig", weights: str = "scratch") -> Models:
-    """The depth (and pose) networks of ``method`` with encoders initialised from ``weights``."""
+def build_models(method: "MethodConfig", weights: str = "scratch",
+                 decoder_weights: Optional[str] = None) -> Models:
+    """The depth (and pose) networks of ``method`` with encoders initialised from ``weights`` and
+    the depth decoder's levels from ``decoder_weights`` (see module)."""
     layers = int(method.encoder_layers)
     state = encoder_state_dict(weights, layers)
     source = weights if weights not in ("scratch", "imagenet") else f"{weights} ResNet-{layers}"
@@ -81,6 +87,9 @@ def build_models(method: "MethodConfig", weights: str = "scratch") -> Models:
         encoder = _encoder(layers, 1, state, source)
         depth = DepthNet(encoder, DepthDecoder(encoder.num_ch_enc, scales=range(method.num_scales)),
                          method.min_depth, method.max_depth)
+    decoder_state = decoder_state_dict(decoder_weights)
+    if decoder_state is not None:
+        depth.decoder.load_stages(decoder_state, source=str(decoder_weights))
     pose = None
     if method.supervision == "mono":
         n_in, n_out = pose_frame_counts(method.frames, method.pose_input)

@@ -10,7 +10,7 @@ convolution with reflection padding, then a sigmoid) gives the disparity at that
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import torch
 import torch.nn as nn
@@ -93,6 +93,31 @@ class DepthDecoder(nn.Module):
             by_scale[i] = x
         outputs = [head(by_scale[s]) for s, head in zip(self.scales, self.heads)]
         return [torch.sigmoid(o) for o in outputs] if self.sigmoid else outputs
+
+    def stages_state_dict(self) -> dict[str, torch.Tensor]:
+        """The five levels' weights (``stages.*``), without the heads: what a decoder of any
+        head count and width shares with another over the same encoder."""
+        return {k: v for k, v in self.state_dict().items() if k.startswith("stages.")}
+
+    def load_stages(self, state_dict: Mapping[str, torch.Tensor], source: str = "state dict") -> None:
+        """Load :meth:`stages_state_dict` of a decoder over the same encoder; the heads keep their
+        initialisation. Every ``stages.*`` key must be present with its shape and no other key
+        may be; ``source`` names the file in errors."""
+        own = self.stages_state_dict()
+        missing = [k for k in own if k not in state_dict]
+        unexpected = [k for k in state_dict if k not in own]
+        if missing or unexpected:
+            raise ValueError(
+                f"{source}: not the stages of a U-Net depth decoder over encoder channels "
+                f"{self.num_ch_enc}"
+                + (f"; missing keys {missing[:5]}{' ...' if len(missing) > 5 else ''}" if missing else "")
+                + (f"; unexpected keys {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}"
+                   if unexpected else ""))
+        for key, value in state_dict.items():
+            if tuple(value.shape) != tuple(own[key].shape):
+                raise ValueError(f"{source}: key {key!r} has shape {tuple(value.shape)}, the "
+                                 f"decoder expects {tuple(own[key].shape)}")
+        self.load_state_dict(state_dict, strict=False)
 
 
 class DepthNet(nn.Module):

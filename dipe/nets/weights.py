@@ -17,7 +17,8 @@ import torch
 
 from dipe.io import load_checkpoint
 
-__all__ = ["IMAGENET_URLS", "fetch_imagenet_state_dict", "encoder_state_dict", "sha256_of"]
+__all__ = ["IMAGENET_URLS", "fetch_imagenet_state_dict", "encoder_state_dict", "decoder_state_dict",
+           "sha256_of"]
 
 IMAGENET_URLS = {
     18: "https://download.pytorch.org/models/resnet18-f37072fd.pth",
@@ -53,6 +54,27 @@ def fetch_imagenet_state_dict(num_layers: int, progress: bool = True) -> dict[st
     return state
 
 
+def _tensor_dict(path: Path, expected: str) -> dict[str, torch.Tensor]:
+    state = load_checkpoint(path)
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise ValueError(f"{path}: expected a state dict (a dict of tensors) {expected}")
+    return state
+
+
+def decoder_state_dict(weights: str | None) -> dict[str, torch.Tensor] | None:
+    """None -> None (PyTorch's default initialisation); else a path to the ``stages.*`` state
+    dict of a U-Net depth decoder (``dipe.nets.DepthDecoder.stages_state_dict``, as the
+    ``pretrain`` stage writes it with ``pretrain.head: decoder``)."""
+    if weights is None:
+        return None
+    path = Path(weights)
+    if not path.is_file():
+        raise FileNotFoundError(f"decoder_weights = {weights!r}: not an existing file (the stages "
+                                "of a U-Net depth decoder, as `python -m dipe pretrain` writes "
+                                "them with pretrain.head: decoder)")
+    return _tensor_dict(path, "of a U-Net depth decoder's stages")
+
+
 def encoder_state_dict(weights: str, num_layers: int) -> dict[str, torch.Tensor] | None:
     """``"scratch"`` -> None; ``"imagenet"`` -> the official state dict (see module docstring);
     anything else is a path to a torchvision-layout ResNet state dict."""
@@ -64,8 +86,4 @@ def encoder_state_dict(weights: str, num_layers: int) -> dict[str, torch.Tensor]
     if not path.is_file():
         raise FileNotFoundError(f"weights = {weights!r}: not 'scratch', 'imagenet' or an existing "
                                 "file (a torchvision-layout ResNet state dict)")
-    state = load_checkpoint(path)
-    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
-        raise ValueError(f"{path}: expected a state dict (a dict of tensors) in torchvision's ResNet "
-                         "layout")
-    return state
+    return _tensor_dict(path, "in torchvision's ResNet layout")

@@ -2,7 +2,8 @@
 
 A profile whose ``train.weights`` does not name ``<paths.runs>/<profile>/pretrain/encoder.pt``
 (``paper``: ``imagenet``) has nothing to pretrain: the command then only writes ``metrics.json``
-saying so, so the pipeline stage runs under every profile.
+saying so, so the pipeline stage runs under every profile. A ``train.decoder_weights`` that names
+``<paths.runs>/<profile>/pretrain/decoder.pt`` needs ``pretrain.head: decoder``.
 """
 
 from __future__ import annotations
@@ -29,6 +30,15 @@ def main(args: argparse.Namespace) -> int:
     named = weights not in ("scratch", "imagenet") and (
         Path(weights) if Path(weights).is_absolute() else Path(cfg.base_dir) / weights
     ).resolve() == paths["encoder"].resolve()
+    decoder = cfg.train.decoder_weights
+    if decoder is not None and cfg.pretrain.head != "decoder" and (
+        Path(decoder) if Path(decoder).is_absolute() else Path(cfg.base_dir) / decoder
+    ).resolve() == paths["decoder"].resolve():
+        from dipe.config import ConfigError
+
+        raise ConfigError(f"profiles.{cfg.profile}.train.decoder_weights = {decoder!r} names the "
+                          f"pretrained decoder, but profiles.{cfg.profile}.pretrain.head = "
+                          f"{cfg.pretrain.head!r} writes none; set pretrain.head: decoder")
     if not named:
         print(f"[pretrain {cfg.profile}] train.weights = {weights!r} does not name "
               f"{paths['encoder']}: nothing to pretrain")

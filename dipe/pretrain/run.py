@@ -6,15 +6,18 @@ Writes into ``<paths.runs>/<profile>/pretrain/``:
 - ``encoder.pt``: the encoder's state dict (weights and BatchNorm statistics, torchvision names),
   written atomically, loadable with ``torch.load(weights_only=True)`` and by
   :func:`dipe.nets.build_models` (``train.weights: runs/<profile>/pretrain/encoder.pt``);
+- ``decoder.pt`` (``pretrain.head: decoder`` only): the U-Net decoder's five levels
+  (``DepthDecoder.stages_state_dict``, no head), written the same way, which
+  ``train.decoder_weights: runs/<profile>/pretrain/decoder.pt`` names;
 - ``metrics.json``: settings, loss curve, and pixel accuracy / mean IoU on the validation split.
 """
 
 from __future__ import annotations
 
+import io
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
@@ -35,6 +38,7 @@ NUM_CLASSES = len(CITYSCAPES_TRAIN_IDS)
 @dataclass(frozen=True)
 class PretrainResult:
     encoder: str
+    decoder: str | None
     steps: int
     seconds: float
     final_loss: float
@@ -45,7 +49,8 @@ class PretrainResult:
 
 def pretrain_paths(cfg: Config) -> dict[str, Path]:
     folder = Path(cfg.base_dir) / cfg.paths.runs / cfg.profile / "pretrain"
-    return {"dir": folder, "encoder": folder / "encoder.pt", "metrics": folder / "metrics.json"}
+    return {"dir": folder, "encoder": folder / "encoder.pt", "decoder": folder / "decoder.pt",
+            "metrics": folder / "metrics.json"}
 
 
 def segmentation_scores(confusion: np.ndarray) -> tuple[float, float]:
@@ -74,13 +79,20 @@ def _confusion(net: SegmentationNet, loader: DataLoader) -> np.ndarray:
     return confusion
 
 
+def _save_state(state: dict[str, torch.Tensor], path: Path) -> None:
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
 def pretrain(cfg: Config, progress: bool = True) -> PretrainResult:
     """Train the segmentation network of ``cfg.pretrain`` and write its encoder (see module)."""
     settings = cfg.pretrain
     paths = pretrain_paths(cfg)
     started = time.perf_counter()
     torch.manual_seed(settings.seed)
-    net = SegmentationNet(ResnetEncoder(int(cfg.method.encoder_layers), 1), NUM_CLASSES)
+    net = SegmentationNet(ResnetEncoder(int(cfg.method.encoder_layers), 1), NUM_CLASSES,
+                          head=settings.head)
     optimizer = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
     train_set = SegmentationFrames(cfg, "train")
     val_set = SegmentationFrames(cfg, "val")
@@ -114,15 +126,20 @@ def pretrain(cfg: Config, progress: bool = True) -> PretrainResult:
                 print(f"[pretrain {cfg.profile}] step {step + 1}/{settings.steps}: "
                       f"cross-entropy {losses[-1]:.4f}", flush=True)
     accuracy, miou = segmentation_scores(_confusion(net, val_loader))
-    buffer = __import__("io").BytesIO()
-    torch.save(net.encoder.state_dict(), buffer)
-    atomic_write_bytes(paths["encoder"], buffer.getvalue())
-    result = PretrainResult(encoder=str(paths["encoder"]), steps=settings.steps,
+    _save_state(net.encoder.state_dict(), paths["encoder"])
+    if settings.head == "decoder":
+        _save_state(net.decoder.stages_state_dict(), paths["decoder"])
+    elif paths["decoder"].exists():
+        paths["decoder"].unlink()  # a skip-head run leaves no stale decoder behind
+    result = PretrainResult(encoder=str(paths["encoder"]),
+                            decoder=str(paths["decoder"]) if settings.head == "decoder" else None,
+                            steps=settings.steps,
                             seconds=time.perf_counter() - started, final_loss=losses[-1],
                             pixel_accuracy=accuracy, mean_iou=miou, losses=losses)
     atomic_write_json(paths["metrics"], {**asdict(result), "config": to_dict(cfg.pretrain),
                                          "train_frames": len(train_set), "val_frames": len(val_loader.dataset)})
     if progress:
         print(f"[pretrain {cfg.profile}] done in {result.seconds:.1f} s: val pixel accuracy "
-              f"{accuracy:.3f}, mean IoU {miou:.3f} -> {paths['encoder']}", flush=True)
+              f"{accuracy:.3f}, mean IoU {miou:.3f} -> {paths['encoder']}"
+              + (f", {paths['decoder']}" if result.decoder else ""), flush=True)
     return result

@@ -13,7 +13,7 @@ from typing import Sequence
 
 from matplotlib.figure import Figure
 
-__all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown"]
+__all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown", "depth_bands_markdown"]
 
 
 @dataclass(frozen=True)
@@ -97,4 +97,22 @@ def probes_markdown(probes: Sequence[Probe], labels: dict[str, str] | None = Non
         settings = ", ".join(o for o in p.overrides if not o.startswith("data.root=")) or "the profile's"
         lines.append(f"| {labels.get(p.name, p.name)} | `{p.variant}` | {settings} | {p.abs_rel[0]:.3f} "
                      f"| {p.peak:.3f} | {p.final:.3f} ({p.steps[-1]}) |")
+    return "\n".join(lines)
+
+
+def depth_bands_markdown(results: dict) -> str:
+    """A Markdown table of ``tools/probe_depth_bands.py``'s JSON: per run, the Eigen abs rel, each
+    ground-truth depth band's contribution to it (they add up to it) with the band's median
+    ``log(pred/gt)`` in brackets, and the raw depth of the bottom tenth of the rows against the
+    whole image's median."""
+    bands = results["bands_m"]
+    names = [f"{bands[i]:g}-{bands[i + 1]:g} m" for i in range(len(bands) - 1)]
+    lines = ["| run | abs rel | " + " | ".join(names) + " | raw depth: bottom rows / median |",
+             "|---|---|" + "---|" * len(names) + "---|"]
+    for run in results["runs"]:
+        cells = [f"{b['abs_rel_contribution']:.3f} ({b['median_log_pred_over_gt']:+.2f})"
+                 if b["median_log_pred_over_gt"] is not None else "-" for b in run["bands"]]
+        lines.append(f"| `{run['variant']}` {run.get('label', '')} | {run['abs_rel']:.3f} | "
+                     + " | ".join(cells)
+                     + f" | {run['raw_depth_median_bottom_tenth']:.3g} / {run['raw_depth_median']:.3g} |")
     return "\n".join(lines)

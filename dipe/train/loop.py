@@ -168,13 +168,20 @@ def _peak_memory_mb(device: torch.device) -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
 
 
-def _training_module(method: Any, weights: str) -> TrainingModule:
-    return build_training_module(method, weights=weights)
+def _training_module(method: Any, weights: str, decoder_weights: str | None = None) -> TrainingModule:
+    return build_training_module(method, weights=weights, decoder_weights=decoder_weights)
 
 
 def _weights_argument(cfg: Config) -> str:
     weights = cfg.train.weights
     if weights in ("imagenet", "scratch") or Path(weights).is_absolute():
+        return weights
+    return str(Path(cfg.base_dir) / weights)
+
+
+def _decoder_weights_argument(cfg: Config) -> str | None:
+    weights = cfg.train.decoder_weights
+    if weights is None or Path(weights).is_absolute():
         return weights
     return str(Path(cfg.base_dir) / weights)
 
@@ -276,7 +283,8 @@ class _Run:
         """Networks, optimiser, datasets and the step count; the state of a fresh run."""
         cfg, ctx = self.cfg, self.ctx
         _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
-        self.module = _training_module(cfg.method, weights=_weights_argument(cfg)).to(ctx.device)
+        self.module = _training_module(cfg.method, weights=_weights_argument(cfg),
+                                       decoder_weights=_decoder_weights_argument(cfg)).to(ctx.device)
         self.parameters = [p for net in self.module.nets.values() for p in net.parameters()]
         self.optimizer = torch.optim.Adam(self.parameters, lr=learning_rate(cfg.train, 0))
         self.train_set, self.val_set = _datasets(cfg)
@@ -425,11 +433,8 @@ class _Run:
                       + _fmt(self.last_val) + (" (best)" if improved else ""))
             checkpoint = run_state.make_checkpoint(
                 epoch=epoch + 1, step=self.step, nets=self.module.nets, optimizer=self.optimizer,
-                scheduler={"kind": "multistep", "base_lr": cfg.train.learning_rate,
-                           "milestones": list(cfg.train.lr_milestones),
-                           "gamma": cfg.train.lr_gamma, "warmup_steps": cfg.train.lr_warmup_steps,
-                           "epoch": epoch + 1,
-                           "lr": self.optimizer.param_groups[0]["lr"]},  # the last step's
+                scheduler=run_state.scheduler_state(cfg.train, epoch + 1,
+                                                    self.optimizer.param_groups[0]["lr"]),
                 cfg=cfg, val=self.last_val, best=self.best, world_size=self.ctx.world_size)
             checkpoint["initial_val"] = dict(self.initial_val)
             atomic_write_bytes(self.paths["last"], _serialise(checkpoint))

@@ -23,6 +23,7 @@ import torch
 from dipe.config import Config, to_dict
 
 __all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint",
+           "scheduler_state",
            "code_fingerprint"]
 
 # Settings that do not change what a run computes: a run is not retrained when only these differ.
@@ -118,6 +119,14 @@ def config_differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: s
         elif a != b:
             out.append(f"{where}: {a!r} -> {b!r}")
     return out
+
+
+def scheduler_state(train: Any, epoch: int, lr: float) -> dict[str, Any]:
+    """The checkpoint's ``scheduler`` entry after ``epoch`` epochs of ``train`` (a
+    ``TrainConfig``): the multistep schedule's settings and ``lr``, the rate of the last step."""
+    return {"kind": "multistep", "base_lr": train.learning_rate,
+            "milestones": list(train.lr_milestones), "gamma": train.lr_gamma,
+            "warmup_steps": train.lr_warmup_steps, "epoch": int(epoch), "lr": float(lr)}
 
 
 def make_checkpoint(*, epoch: int, step: int, nets: Mapping[str, torch.nn.Module],

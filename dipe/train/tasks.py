@@ -123,12 +123,13 @@ TASKS: dict[str, type[TrainingModule]] = {"mono": MonoTask, "stereo": StereoTask
                                           "depth": SupervisedTask}
 
 
-def build_training_module(method: MethodConfig, weights: str = "scratch") -> TrainingModule:
+def build_training_module(method: MethodConfig, weights: str = "scratch",
+                          decoder_weights: str | None = None) -> TrainingModule:
     """Networks (``dipe.nets.build_models``) and objective (``dipe.objective``) for ``method``."""
     from dipe import objective as objectives
     from dipe.nets import build_models
 
-    models = build_models(method, weights=weights)
+    models = build_models(method, weights=weights, decoder_weights=decoder_weights)
     if method.supervision == "depth":
         objective = objectives.OrdinalObjective(method)
     else:
