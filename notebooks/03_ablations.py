@@ -191,7 +191,7 @@ else:
 #    network still start from the seed). DiPE from it ends at 0.331 / 0.744 / 2.32 on validation
 #    (seeds 0 / 1 / 2; the pipeline's start: 0.322 / 0.363 / 0.296): seed 0 as before, seed 1
 #    swings at step 36 and stays, seed 2 never learns. Both failures are in the near band (table
-#    below): seed 1 puts the road in front of the car at the depth floor (70x too near after median
+#    below): seed 1 puts the road in front of the car at the depth floor (40x too near after median
 #    scaling), seed 2 puts it 7x too far. The decoder's semantic features give the fresh disparity
 #    head a structured but wrong first depth map (step-0 abs rel 1.4-2.7 against 0.49 for the flat
 #    map of a default decoder), and the photometric objective does not bring the near road back
