@@ -17,7 +17,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from dipe import geometry
-from dipe.nets.resnet import ResnetEncoder
+from dipe.nets.resnet import ResnetEncoder, check_state_dict
 
 __all__ = ["NUM_CH_DEC", "Conv3x3", "ConvELU", "DecoderStage", "DepthDecoder", "DepthNet",
            "OrdinalDepthNet"]
@@ -103,20 +103,9 @@ class DepthDecoder(nn.Module):
         """Load :meth:`stages_state_dict` of a decoder over the same encoder; the heads keep their
         initialisation. Every ``stages.*`` key must be present with its shape and no other key
         may be; ``source`` names the file in errors."""
-        own = self.stages_state_dict()
-        missing = [k for k in own if k not in state_dict]
-        unexpected = [k for k in state_dict if k not in own]
-        if missing or unexpected:
-            raise ValueError(
-                f"{source}: not the stages of a U-Net depth decoder over encoder channels "
-                f"{self.num_ch_enc}"
-                + (f"; missing keys {missing[:5]}{' ...' if len(missing) > 5 else ''}" if missing else "")
-                + (f"; unexpected keys {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}"
-                   if unexpected else ""))
-        for key, value in state_dict.items():
-            if tuple(value.shape) != tuple(own[key].shape):
-                raise ValueError(f"{source}: key {key!r} has shape {tuple(value.shape)}, the "
-                                 f"decoder expects {tuple(own[key].shape)}")
+        check_state_dict(self.stages_state_dict(), state_dict, source,
+                         f"the stages of a U-Net depth decoder over encoder channels {self.num_ch_enc}",
+                         "the decoder")
         self.load_state_dict(state_dict, strict=False)
 
 

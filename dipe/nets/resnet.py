@@ -20,7 +20,8 @@ from typing import Mapping
 import torch
 import torch.nn as nn
 
-__all__ = ["BasicBlock", "Bottleneck", "ResnetEncoder", "RESNET_SPECS", "INPUT_MEAN", "INPUT_STD"]
+__all__ = ["BasicBlock", "Bottleneck", "ResnetEncoder", "RESNET_SPECS", "INPUT_MEAN", "INPUT_STD",
+           "check_state_dict"]
 
 INPUT_MEAN = 0.45
 INPUT_STD = 0.225
@@ -83,6 +84,25 @@ RESNET_SPECS: dict[int, tuple[type[nn.Module], tuple[int, int, int, int]]] = {
     18: (BasicBlock, (2, 2, 2, 2)),
     50: (Bottleneck, (3, 4, 6, 3)),
 }
+
+
+def check_state_dict(own: Mapping[str, torch.Tensor], given: Mapping[str, torch.Tensor], source: str,
+                     kind: str, target: str) -> None:
+    """Raise ``ValueError`` naming ``source`` unless ``given`` has exactly the keys of ``own``
+    with their shapes: "<source>: not <kind>; missing keys [...]; unexpected keys [...]" or
+    "<source>: key 'k' has shape (...), <target> expects (...)"."""
+    missing = [k for k in own if k not in given]
+    unexpected = [k for k in given if k not in own]
+    if missing or unexpected:
+        raise ValueError(
+            f"{source}: not {kind}"
+            + (f"; missing keys {missing[:5]}{' ...' if len(missing) > 5 else ''}" if missing else "")
+            + (f"; unexpected keys {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}"
+               if unexpected else ""))
+    for key, value in given.items():
+        if tuple(value.shape) != tuple(own[key].shape):
+            raise ValueError(f"{source}: key {key!r} has shape {tuple(value.shape)}, {target} "
+                             f"expects {tuple(own[key].shape)}")
 
 
 class ResnetEncoder(nn.Module):
@@ -154,17 +174,7 @@ class ResnetEncoder(nn.Module):
         conv1 = state.get("conv1.weight")
         if conv1 is not None and conv1.dim() == 4 and conv1.shape[1] == 3 and self.num_input_images > 1:
             state["conv1.weight"] = conv1.repeat(1, self.num_input_images, 1, 1) / self.num_input_images
-        own = self.state_dict()
-        missing = [k for k in own if k not in state]
-        unexpected = [k for k in state if k not in own]
-        if missing or unexpected:
-            raise ValueError(
-                f"{source}: not a torchvision ResNet-{self.num_layers} state dict"
-                + (f"; missing keys {missing[:5]}{' ...' if len(missing) > 5 else ''}" if missing else "")
-                + (f"; unexpected keys {unexpected[:5]}{' ...' if len(unexpected) > 5 else ''}"
-                   if unexpected else ""))
-        for key, value in state.items():
-            if tuple(value.shape) != tuple(own[key].shape):
-                raise ValueError(f"{source}: key {key!r} has shape {tuple(value.shape)}, the "
-                                 f"ResNet-{self.num_layers} encoder expects {tuple(own[key].shape)}")
+        check_state_dict(self.state_dict(), state, source,
+                         f"a torchvision ResNet-{self.num_layers} state dict",
+                         f"the ResNet-{self.num_layers} encoder")
         self.load_state_dict(state, strict=True)
