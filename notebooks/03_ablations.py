@@ -97,7 +97,8 @@ else:
 # `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
 # 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter; `gn` the gradient
 # norm recorded; `clip025` the gradient norm clipped to 0.25; `ds_sI_dJ` seed I's initial weights
-# with seed J's draws (`train.data_seed`); `decpt` the encoder and the depth decoder's levels
+# with seed J's draws (`train.data_seed`); `c12x12` 12 epochs of 12 steps (lr x 0.2 after
+# step 96); `decpt` the encoder and the depth decoder's levels
 # pretrained together (`pretrain.head: decoder`; `$PRETRAIN` in their settings is the folder that
 # `python -m dipe pretrain --set pretrain.head=decoder` writes). What they found:
 #
@@ -208,6 +209,11 @@ else:
 #    depth-supervised row, with ground truth at every valid pixel, ends at 0.276 (no median
 #    scaling) after the same 72 steps: within the monocular runs' 0.265-0.390, and above the 0.20
 #    that issue 12 asks of DiPE.
+# 13. **Twice the steps do not settle every seed** (last panel, `c12x12_s*`: 12 epochs of 12 steps,
+#    lr x 0.2 after step 96, as the recipe's 2 of 3 at the high rate): DiPE seed 0 goes on
+#    falling to 0.277 at step 144 (0.322 at 72; 0.273 -> 0.277 over the last 12 steps), but seed
+#    1 reaches 0.311 at step 96 and then swings at the *low* rate (0.376, 0.328, 0.425, 0.419), to
+#    end above its 72-step 0.363. A longer budget alone is not a recipe for the seed spread.
 
 # %%
 from IPython.display import Markdown
@@ -244,6 +250,8 @@ panels = {
                                                               "r_ds_s4_d4", "r_ds_s4_d3", "r_ds_s0_d3"],
     "DiPE from the pretrained encoder (pt150) or encoder + decoder (decpt)": [
         "r_pt150_s0", "r_pt150_s1", "r_pt150_s2", "r_decpt_s0", "r_decpt_s1", "r_decpt_s2"],
+    "DiPE, 72 steps (pt150) or 144 (c12x12), seeds 0 / 1": ["r_pt150_s0", "r_pt150_s1", "r_c12x12_s0",
+                                                             "r_c12x12_s1"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
