@@ -29,15 +29,20 @@ BANDS_M = (0.0, 8.0, 15.0, 30.0, 80.0)
 """Edges of the ground-truth depth bands in metres (the last band ends at the evaluator's cap)."""
 
 
+def band_index(gt_values: np.ndarray, edges: Sequence[float] = BANDS_M) -> np.ndarray:
+    """(N,) ground-truth depths -> (N,) band k with ``edges[k] <= gt < edges[k+1]`` (the last
+    band also takes ``gt == edges[-1]``)."""
+    return np.clip(np.searchsorted(np.asarray(edges, dtype=np.float64), gt_values, side="right") - 1,
+                   0, len(edges) - 2)
+
+
 def band_sums(gt_values: np.ndarray, pred_values: np.ndarray,
               edges: Sequence[float] = BANDS_M) -> tuple[np.ndarray, np.ndarray]:
     """One image's valid pixels ``gt_values``, ``pred_values`` (N,) (already scaled and clamped)
-    -> (abs-rel sum per band (K,), pixel count per band (K,)); band k is ``edges[k] <= gt <
-    edges[k+1]`` (the last band also takes ``gt == edges[-1]``)."""
+    -> (abs-rel sum per band (K,), pixel count per band (K,)), bands as :func:`band_index`."""
     gt_values = np.asarray(gt_values, dtype=np.float64)
     rel = np.abs(np.asarray(pred_values, dtype=np.float64) - gt_values) / gt_values
-    band = np.clip(np.searchsorted(np.asarray(edges, dtype=np.float64), gt_values, side="right") - 1,
-                   0, len(edges) - 2)
+    band = band_index(gt_values, edges)
     sums = np.bincount(band, weights=rel, minlength=len(edges) - 1)
     counts = np.bincount(band, minlength=len(edges) - 1)
     return sums, counts
@@ -78,7 +83,7 @@ def probe(variant: str, runs: str | None, profile: str | None) -> dict:
         contribution += image_sums / gt.size
         sums += image_sums
         counts += image_counts
-        band = np.clip(np.searchsorted(BANDS_M, gt, side="right") - 1, 0, k - 1)
+        band = band_index(gt)
         for b in range(k):
             logs[b].append(np.log(values[band == b] / gt[band == b]))
         images += 1
