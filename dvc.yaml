@@ -36,6 +36,7 @@ stages:
     deps:
       - data/prepared/${profile}.json
       - dipe/pretrain
+      - dipe/train/schedule.py  # its optimiser (dipe.train.schedule.adam)
       - dipe/nets
       - dipe/data
       - dipe/config

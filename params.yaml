@@ -54,14 +54,16 @@ profiles:
     train:
       height: 64
       width: 192
-      # the whole pipeline (31 trainings, their evaluation, data prep) fits an hour on 2 cores:
-      # 72 steps per variant, validated every 12 (6 epochs x 12 steps; README, "How mini starts
+      # 144 steps of batch 4 per variant, validated every 24 (6 epochs x 24 steps): the same 576
+      # samples as 72 steps of batch 8, in 1.13x the pipeline's training time (with the fused
+      # Adam); DiPE's seeds end at 0.295 / 0.301 / 0.290 on validation (72 of 8: 0.322 / 0.363 /
+      # 0.296), Eigen test mean 0.298 against 0.314 (probes r_b4x144_*; README, "How mini starts
       # and learns")
       epochs: 6
-      steps_per_epoch: 12
-      batch_size: 8
-      batch_size_full_resolution: 8
-      # the last 24 steps at lr x 0.2: the curve settles (no swing after the drop)
+      steps_per_epoch: 24
+      batch_size: 4
+      batch_size_full_resolution: 4
+      # the last 48 steps at lr x 0.2: the curve settles (no swing after the drop)
       lr_milestones: [4]
       # 72 steps need a larger rate than the paper's 1e-4 (with 1e-4 DiPE's validation abs rel
       # moved 0.495 -> 0.485, the depth-supervised row stalled near 0.45); 1e-3 and 3e-4 swung on

@@ -79,6 +79,7 @@ def child(spec: dict) -> dict:
     """One case in this (fresh) process: median step time and peak memory."""
     import torch
 
+    from dipe.train.schedule import adam
     from dipe.train.tasks import build_training_module
 
     if spec["threads"]:
@@ -89,7 +90,7 @@ def child(spec: dict) -> dict:
     torch.manual_seed(0)
     module = build_training_module(cfg.method, weights="scratch").to(device).train()
     params = [p for net in module.nets.values() for p in net.parameters()]
-    optimizer = torch.optim.Adam(params, lr=1e-4)
+    optimizer = adam(params, lr=1e-4)
     batch = random_batch(cfg.method, spec["batch"], spec["height"], spec["width"], device)
     rss_setup = proc_status_mb("VmRSS")
     if device.type == "cuda":

@@ -1,8 +1,8 @@
 """PyTorch's speed options on the ``mini`` training step, each against eager fp32, results checked.
 
-Each option trains DiPE on ``mini`` (192x64, batch 8) for a few steps from the same seed, the same
-initial weights and the same batches as the eager fp32 reference, in a fresh subprocess, then
-validates (``dipe.train.validate`` on the profile's validation subset):
+Each option trains DiPE on ``mini`` (its size and batch: 192x64, batch 4) for a few steps from
+the same seed, the same initial weights and the same batches as the eager fp32 reference, in a
+fresh subprocess, then validates (``dipe.train.validate`` on the profile's validation subset):
 
 - ``eager``: the reference; ``eager_seed1``: the same with another seed (weights and batch order),
   the run-to-run noise that "within noise" is measured against;
@@ -10,14 +10,15 @@ validates (``dipe.train.validate`` on the profile's validation subset):
 - ``bf16_autocast``: networks and objective under ``torch.autocast("cpu", torch.bfloat16)``;
 - ``compile``: ``torch.compile`` of the depth and pose networks (inductor; the first step's time is
   the compilation, excluded from the median);
-- ``adam_fused`` / ``adam_foreach``: Adam's fused / multi-tensor implementation (on the CPU torch
-  defaults to the per-parameter loop).
+- ``adam_loop`` / ``adam_foreach``: Adam's per-parameter loop (PyTorch's default on the CPU, the
+  trainer's before it took the fused form) / its multi-tensor form, against the trainer's
+  optimiser (``dipe.train.schedule.adam``: fused) that every other row uses.
 
-Reported per option: median step time (steps after the first two), the speed-up over eager, the
-relative deviation of the first step's loss from eager's (same weights and batch: float noise shows
-as ~1e-6, a changed computation as more) and the largest over all steps (Adam amplifies float
-noise once the weights move), and the validation metrics after the last step
-next to eager's and the seed-to-seed difference.
+Reported per option: median step time (steps after the first two) and of its Adam update alone
+(``optimizer.step()``), the speed-up over eager, the relative deviation of the first step's loss
+from eager's (same weights and batch: float noise shows as ~1e-6, a changed computation as more)
+and the largest over all steps (Adam amplifies float noise once the weights move), and the
+validation metrics after the last step next to eager's and the seed-to-seed difference.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from typing import Any
 from benchmarks.common import REPO, Settings, Stopwatch, median, mini_config, table
 
 NAME = "options"
-OPTIONS = ["eager", "eager_seed1", "channels_last", "bf16_autocast", "compile", "adam_fused", "adam_foreach"]
+OPTIONS = ["eager", "eager_seed1", "channels_last", "bf16_autocast", "compile", "adam_loop", "adam_foreach"]
 
 
 def child(spec: dict) -> dict:
@@ -46,6 +47,7 @@ def child(spec: dict) -> dict:
 
     from dipe.data import build_dataset
     from dipe.train.sampling import validation_indices
+    from dipe.train.schedule import adam
     from dipe.train.tasks import build_training_module, to_device
     from dipe.train.validate import collate, validate
 
@@ -58,8 +60,9 @@ def child(spec: dict) -> dict:
     torch.manual_seed(seed)
     module = build_training_module(cfg.method, weights="scratch").train()
     params = [p for net in module.nets.values() for p in net.parameters()]
-    adam = {"adam_fused": {"fused": True}, "adam_foreach": {"foreach": True}}.get(option, {})
-    optimizer = torch.optim.Adam(params, lr=cfg.train.learning_rate, **adam)
+    forms = {"adam_loop": {"foreach": False}, "adam_foreach": {"foreach": True}}
+    optimizer = (torch.optim.Adam(params, lr=cfg.train.learning_rate, **forms[option]) if option in forms
+                 else adam(params, lr=cfg.train.learning_rate))
     if option == "channels_last":
         module.depth.to(memory_format=torch.channels_last)
         module.pose.to(memory_format=torch.channels_last)
@@ -80,8 +83,12 @@ def child(spec: dict) -> dict:
             out = module(batch, outlier_enabled=step >= cfg.train.outlier_warmup_steps)
         optimizer.zero_grad(set_to_none=True)
         out.loss.backward()
+        before_adam = watch.mark()
         optimizer.step()
-        watch.add("first" if step == 0 else ("warm" if step == 1 else "step"), start, watch.mark())
+        end = watch.mark()
+        watch.add("first" if step == 0 else ("warm" if step == 1 else "step"), start, end)
+        if step > 1:
+            watch.add("adam", before_adam, end)
         losses.append(float(out.loss.detach()))
     val_set = build_dataset(cfg, "val", augment=False, with_depth=True)
     subset = validation_indices(len(val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
@@ -110,12 +117,16 @@ def run_case(spec: dict, timeout: float) -> dict:
 def compare(rows: list[dict], clock: str) -> None:
     """Adds speed-up, loss deviation and validation differences against ``eager`` to each row."""
     eager = next(r for r in rows if r["option"] == "eager")
+    if "error" in eager:
+        raise RuntimeError(f"the eager reference run failed ({eager['error']}); nothing to compare "
+                           "against (on a busy machine, raise the time limit or run fewer options)")
     base = median(eager["timing"]["step"], clock)
     noise = next((r for r in rows if r["option"] == "eager_seed1" and "error" not in r), None)
     for r in rows:
         if "error" in r:
             continue
         r["step_s"] = median(r["timing"]["step"], clock)
+        r["adam_s"] = median(r["timing"]["adam"], clock)
         r["speedup"] = base / r["step_s"]
         r["first_step_s"] = r["timing"]["first"][clock]["median"]
         devs = [abs(a - b) / abs(b) for a, b in zip(r["losses"], eager["losses"])]
@@ -131,7 +142,9 @@ def run(settings: Settings) -> dict:
     rows = [run_case({"option": name, "steps": steps, "threads": settings.threads},
                      timeout=120 if settings.quick else 900) for name in names]
     compare(rows, settings.clock)
+    train = mini_config().train
     return {"rows": rows, "steps": steps, "clock": settings.clock,
+            "size": f"{train.width}x{train.height} b{train.batch_size}",
             "note": " ".join(__doc__.split("\n\n")[1].split())}
 
 
@@ -139,14 +152,16 @@ def report(result: dict) -> str:
     rows = []
     for r in result["rows"]:
         if "error" in r:
-            rows.append([r["option"], "failed: " + r["error"][:60], "", "", "", "", ""])
+            rows.append([r["option"], "failed: " + r["error"][:60], "", "", "", "", "", ""])
             continue
-        rows.append([r["option"], f"{r['step_s']:.3f}", f"{r['speedup']:.2f}x", f"{r['first_step_s']:.1f}",
+        rows.append([r["option"], f"{r['step_s']:.3f}", f"{r['speedup']:.2f}x", f"{r['adam_s']:.3f}",
+                     f"{r['first_step_s']:.1f}",
                      f"{r['first_loss_rel_dev']:.1e}", f"{r['max_loss_rel_dev']:.1e}",
                      f"{r['val']['abs_rel']:.4f} ({r['val_abs_rel_diff']:+.4f})"])
     noise = next((r.get("seed_noise_abs_rel") for r in result["rows"] if "seed_noise_abs_rel" in r), None)
-    lines = [f"mini step (192x64 b8, {result['clock']} s), {result['steps']} training steps per option",
-             table(rows, ["option", "step s", "vs eager", "1st step s", "loss dev step 1",
+    size = result.get("size", "mini")
+    lines = [f"mini step ({size}, {result['clock']} s), {result['steps']} training steps per option",
+             table(rows, ["option", "step s", "vs eager", "Adam s", "1st step s", "loss dev step 1",
                          "max loss dev", "val abs rel (vs eager)"])]
     if noise is not None:
         lines.append(f"seed-to-seed difference of val abs rel (the noise): {noise:.4f}")

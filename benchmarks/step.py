@@ -1,8 +1,8 @@
 """The training step, taken apart: data, networks' forward, objective, backward, optimiser.
 
 Per multi-scale scheme (standard, full_resolution, weighted; DiPE's masks, the outlier mask on) at
-the ``mini`` size (192x64, batch 8) and the paper's size (640x192, a small batch on the CPU), on
-batches of the ``mini`` synthetic world (``data/synthetic/mini``; ``--profile smoke``: the smoke world, for the tests; at 640x192 its 416x128 frames are
+the ``mini`` size and batch (params.yaml: 192x64, batch 4) and the paper's size (640x192, a small
+batch on the CPU), on batches of the ``mini`` synthetic world (``data/synthetic/mini``; ``--profile smoke``: the smoke world, for the tests; at 640x192 its 416x128 frames are
 upsampled by the loader, which costs the same as downsampling KITTI's).
 
 Phases of one step, each timed with a device sync at its boundaries, medians over repeated steps:
@@ -38,11 +38,14 @@ NAME = "step"
 
 
 def sizes(settings: Settings) -> list[dict[str, int]]:
-    """(height, width, batch) of the two sizes; CUDA: the paper's batches at 640x192."""
+    """(height, width, batch) of the two sizes: ``mini``'s training size and batch (params.yaml),
+    and 640x192 with a small batch on the CPU, the paper's 12 on CUDA."""
     if settings.quick:
         return [{"height": 64, "width": 192, "batch": 2}]
+    mini = mini_config().train
     large_batch = 12 if settings.device.startswith("cuda") else 2
-    return [{"height": 64, "width": 192, "batch": 8}, {"height": 192, "width": 640, "batch": large_batch}]
+    return [{"height": mini.height, "width": mini.width, "batch": mini.batch_size},
+            {"height": 192, "width": 640, "batch": large_batch}]
 
 
 def config_for(scheme: str, height: int, width: int, batch: int, profile: str = "mini") -> Any:
@@ -55,12 +58,13 @@ def build(cfg: Any, device: Any) -> tuple[Any, Any]:
     """(training module in train mode on ``device``, its Adam optimiser); scratch weights, seed 0."""
     import torch
 
+    from dipe.train.schedule import adam
     from dipe.train.tasks import build_training_module
 
     torch.manual_seed(0)
     module = build_training_module(cfg.method, weights="scratch").to(device).train()
     params = [p for net in module.nets.values() for p in net.parameters()]
-    return module, torch.optim.Adam(params, lr=cfg.train.learning_rate)
+    return module, adam(params, lr=cfg.train.learning_rate)
 
 
 def batches(cfg: Any, device: Any) -> Iterator[Any]:

@@ -83,7 +83,7 @@ else:
     print("no snapshots yet: train dipe under this profile first")
 
 # %% [markdown]
-# ## How `mini` learns in 72 steps: the probes that chose its recipe (issue 12)
+# ## How `mini` learns: the probes that chose its recipe (issue 12)
 #
 # Two kinds of probe, both in `results/probes/`, one JSON per probe with its settings.
 # `tools/probe_learning.py` (`u_`, `t_`, `p`) re-implements the loop to measure more every 24
@@ -100,7 +100,10 @@ else:
 # with seed J's draws (`train.data_seed`); `c12x12` 12 epochs of 12 steps (lr x 0.2 after
 # step 96); `decpt` the encoder and the depth decoder's levels
 # pretrained together (`pretrain.head: decoder`; `$PRETRAIN` in their settings is the folder that
-# `python -m dipe pretrain --set pretrain.head=decoder` writes). What they found:
+# `python -m dipe pretrain --set pretrain.head=decoder` writes); `b4x144` 6 epochs of 24 steps of
+# batch 4 (lr x 0.2 after step 96; the recipe since, on the loop form of Adam that the trainer used
+# before it took the fused one), `b4x120` 6 epochs of 20 (after step 80). Items 1-13 measured the
+# earlier recipe, 72 steps of batch 8 (6 epochs of 12, lr x 0.2 after step 48). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
 #    training loss fell but validation abs rel did not (first panel): the network learned a
@@ -191,13 +194,13 @@ else:
 #    decoder's five levels, which `train.decoder_weights` loads (the disparity heads and the pose
 #    network still start from the seed). DiPE from it ends at 0.331 / 0.744 / 2.32 on validation
 #    (seeds 0 / 1 / 2; the pipeline's start: 0.322 / 0.363 / 0.296): seed 0 as before, seed 1
-#    swings at step 36 and stays, seed 2 never learns. Both failures are in the near band (table
+#    swings at step 36 and stays, seed 2 never learns. Both failures are in the near band (third table
 #    below): seed 1 puts the road in front of the car at the depth floor (40x too near after median
 #    scaling), seed 2 puts it 7x too far. The decoder's semantic features give the fresh disparity
 #    head a structured but wrong first depth map (step-0 abs rel 1.4-2.7 against 0.49 for the flat
 #    map of a default decoder), and the photometric objective does not bring the near road back
 #    from it in 72 steps.
-# 12. **Where the committed runs' error is** (table below; `tools/probe_depth_bands.py`, the
+# 12. **Where the 72-step runs' error is** (second table below; `tools/probe_depth_bands.py`, the
 #    evaluator's Eigen rules, each band's contribution to the Eigen abs rel, which add up to it;
 #    in brackets the band's median log(pred/gt), below 0 meaning too near). The road and cars
 #    within 8 m (27 % of the pixels) and at 8-15 m (41 %) carry 0.186 of DiPE's 0.301; the band
@@ -214,6 +217,23 @@ else:
 #    falling to 0.277 at step 144 (0.322 at 72; 0.273 -> 0.277 over the last 12 steps), but seed
 #    1 reaches 0.311 at step 96 and then swings at the *low* rate (0.376, 0.328, 0.425, 0.419), to
 #    end above its 72-step 0.363. A longer budget alone is not a recipe for the seed spread.
+# 14. **The same samples in twice the steps do** (last panel, `b4x144_*`: 144 steps of batch 4,
+#    the 576 samples of 72 steps of batch 8, lr x 0.2 after step 96): DiPE's seeds 0 / 1 / 2 end
+#    at 0.271 / 0.279 / 0.252 on validation (72 steps of 8: 0.322 / 0.363 / 0.296), and DiPE w/o
+#    Ol. m. seed 0 at 0.312 (0.322). Seed 1 and w/o Ol. m. still swing once at the high rate (to
+#    0.446 and 0.457 at step 96) and settle after the drop; seed 0's last 24 steps move its curve
+#    by 0.3 %. A step of batch 4 costs more than half of one of batch 8 on this CPU (one core per
+#    training: the networks do not halve their time with the batch); with the fused Adam the
+#    pipeline's 31 trainings took 8,744 s of work against 7,771 s (1.13x). Fewer steps do not
+#    help: 120 of batch 4 (`b4x120_*`, the drop after step 80) end at 0.304 / 0.385.
+#    `mini` now trains 144 steps of batch 4, and with it (and the fused Adam, whose different
+#    rounding alone moves a run) the pipeline's DiPE seeds end at 0.295 / 0.301 / 0.290 on
+#    validation, but at 0.275 / 0.348 / 0.270 on the Eigen test split (mean 0.298, std 0.044;
+#    the 72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047): the mean improves, the seed spread
+#    on the test split does not. DiPE w/o Ol. m. 0.335 / 0.276 / 0.264 (0.292 ± 0.038), Baseline
+#    II 0.314 / 0.327 / 0.258 (0.300 ± 0.037). The pipeline's curves are the "Validation curves"
+#    above; the depth bands of these runs are the first table below (`depth_bands_committed`),
+#    those of the 72-step runs the second (`depth_bands_72x8`).
 
 # %%
 from IPython.display import Markdown
@@ -252,6 +272,8 @@ panels = {
         "r_pt150_s0", "r_pt150_s1", "r_pt150_s2", "r_decpt_s0", "r_decpt_s1", "r_decpt_s2"],
     "DiPE, 72 steps (pt150) or 144 (c12x12), seeds 0 / 1": ["r_pt150_s0", "r_pt150_s1", "r_c12x12_s0",
                                                              "r_c12x12_s1"],
+    "batch 4: 144 steps (b4x144; b2w: w/o Ol. m.) or 120 (b4x120)": [
+        "r_b4x144_s0", "r_b4x144_s1", "r_b4x144_s2", "r_b4x144_b2w_s0", "r_b4x120_s0", "r_b4x120_s1"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
@@ -261,7 +283,7 @@ display(Markdown(probes_markdown([p for group in probes.values() for p in group]
                                  + load_probes(probe_dir, table_only))))
 
 # %% [markdown]
-# Where the error is (items 11 and 12): each ground-truth depth band's contribution to the Eigen
+# Where the error is (items 11, 12 and 14): each ground-truth depth band's contribution to the Eigen
 # abs rel, the band's median log(pred/gt) in brackets, and the network's raw depth at the bottom
 # tenth of the rows against the image's median (`results/probes/depth_bands_*.json`).
 
@@ -270,7 +292,7 @@ import json
 
 from dipe.report.probes import depth_bands_markdown
 
-for name in ("depth_bands_committed.json", "depth_bands_decpt.json"):
+for name in ("depth_bands_committed.json", "depth_bands_72x8.json", "depth_bands_decpt.json"):
     bands = json.loads((probe_dir / name).read_text())
     display(Markdown(f"**{bands['what']}**\n\n" + depth_bands_markdown(bands)))
 

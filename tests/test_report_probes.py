@@ -88,7 +88,7 @@ def test_depth_bands_table_has_a_row_per_run_and_a_cell_per_band():
 
 
 def test_the_depth_band_probes_the_notebook_shows_add_up():
-    for name in ("depth_bands_committed.json", "depth_bands_decpt.json"):
+    for name in ("depth_bands_committed.json", "depth_bands_72x8.json", "depth_bands_decpt.json"):
         results = json.loads((REPO / "results" / "probes" / name).read_text())
         assert results["runs"]
         for run in results["runs"]:

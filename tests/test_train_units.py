@@ -22,7 +22,7 @@ from dipe.train.logger import truncate_curves
 from dipe.train.sampling import epoch_indices, validation_indices
 from dipe.config import ConfigError
 from dipe.errors import CheckpointError
-from dipe.train.schedule import (learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
+from dipe.train.schedule import (adam, learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
                                  steps_per_epoch)
 from dipe.train.state import capture_rng, config_differences, restore_rng, run_identity
 from dipe.train.tasks import TrainingModule
@@ -32,6 +32,30 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 # ------------------------------------------------------------------------------ schedule
+def test_adam_is_fused_on_the_cpu_and_takes_adams_first_step():
+    """Adam's first step from zero moments is lr * g / (|g| + eps) (bias-corrected m = g, v = g^2),
+    whatever form computes it; the trainer's optimiser is the fused form on the CPU, and later steps
+    agree with PyTorch's per-parameter loop to float rounding."""
+    torch.manual_seed(0)
+    start = [torch.randn(5, 3), torch.randn(7)]
+    fused = [nn.Parameter(t.clone()) for t in start]
+    looped = [nn.Parameter(t.clone()) for t in start]
+    optimiser, reference = adam(fused, lr=0.01), torch.optim.Adam(looped, lr=0.01, foreach=False)
+    assert optimiser.param_groups[0]["fused"] is True
+    assert reference.param_groups[0]["fused"] is None
+    grads = [[torch.randn_like(t) for t in start] for _ in range(20)]
+    for k, step_grads in enumerate(grads):
+        for p, q, g in zip(fused, looped, step_grads):
+            p.grad, q.grad = g.clone(), g.clone()
+        optimiser.step()
+        reference.step()
+        if k == 0:
+            for p, t, g in zip(fused, start, step_grads):
+                torch.testing.assert_close(p.detach(), t - 0.01 * g / (g.abs() + 1e-8))
+    for p, q in zip(fused, looped):
+        torch.testing.assert_close(p.detach(), q.detach(), rtol=1e-6, atol=1e-6)
+
+
 def test_learning_rate_is_the_papers_multistep_schedule():
     paper = TrainConfig(epochs=20, learning_rate=1e-4, lr_milestones=[15, 18], lr_gamma=0.2)
     rates = [learning_rate(paper, e) for e in range(20)]

@@ -31,10 +31,9 @@ from torch.utils.data import DataLoader, Subset
 from dipe import geometry
 from dipe.config import load_config, to_dict
 from dipe.data import batch_to_device
-from dipe.train.loop import (_datasets, _decoder_weights_argument, _seed_everything, _training_module,
-                             _weights_argument)
+from dipe.train.loop import _datasets, _seed_everything, _training_module, _weights_arguments
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate, step_learning_rate
+from dipe.train.schedule import adam, learning_rate, step_learning_rate
 from dipe.train.validate import collate, image_depth_errors
 
 
@@ -80,10 +79,9 @@ def main() -> None:
     cfg = load_config(args.variant, args.profile, args.overrides)
     torch.set_num_threads(int(__import__("os").environ.get("OMP_NUM_THREADS", "2")))
     _seed_everything(derived_seed("init", cfg.train.seed))
-    module = _training_module(cfg.method, weights=_weights_argument(cfg),
-                              decoder_weights=_decoder_weights_argument(cfg))
+    module = _training_module(cfg.method, **_weights_arguments(cfg))
     params = [p for net in module.nets.values() for p in net.parameters()]
-    optimizer = torch.optim.Adam(params, lr=cfg.train.learning_rate)
+    optimizer = adam(params, lr=cfg.train.learning_rate)
     train_set, val_set = _datasets(cfg)
     sub = validation_indices(len(val_set), cfg.train.val_fraction, cfg.train.val_max_samples)
     bs = cfg.batch_size

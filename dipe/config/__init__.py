@@ -466,6 +466,10 @@ class Config:
     def results_dir(self) -> Path:
         return Path(self.base_dir) / self.paths.results
 
+    def resolve_path(self, path: str) -> Path:
+        """``path`` as it is when absolute, else against ``base_dir`` (a path in params.yaml)."""
+        return Path(path) if Path(path).is_absolute() else Path(self.base_dir) / path
+
     def data_path(self, name: str) -> Path:
         """Where dataset ``name`` lives (``kitti_raw``, ``splits``, ``cityscapes``, ...)."""
         return self.data.path(name, self.base_dir)

@@ -9,7 +9,6 @@ saying so, so the pipeline stage runs under every profile. A ``train.decoder_wei
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from dipe.cli import add_common
 
@@ -27,13 +26,11 @@ def main(args: argparse.Namespace) -> int:
     cfg = load_config("dipe", args.profile, args.overrides, args.params)
     paths = pretrain_paths(cfg)
     weights = cfg.train.weights
-    named = weights not in ("scratch", "imagenet") and (
-        Path(weights) if Path(weights).is_absolute() else Path(cfg.base_dir) / weights
-    ).resolve() == paths["encoder"].resolve()
+    named = (weights not in ("scratch", "imagenet")
+             and cfg.resolve_path(weights).resolve() == paths["encoder"].resolve())
     decoder = cfg.train.decoder_weights
-    if decoder is not None and cfg.pretrain.head != "decoder" and (
-        Path(decoder) if Path(decoder).is_absolute() else Path(cfg.base_dir) / decoder
-    ).resolve() == paths["decoder"].resolve():
+    if (decoder is not None and cfg.pretrain.head != "decoder"
+            and cfg.resolve_path(decoder).resolve() == paths["decoder"].resolve()):
         from dipe.config import ConfigError
 
         raise ConfigError(f"profiles.{cfg.profile}.train.decoder_weights = {decoder!r} names the "

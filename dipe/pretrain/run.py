@@ -29,6 +29,7 @@ from dipe.io import atomic_write_bytes, atomic_write_json
 from dipe.nets import ResnetEncoder
 from dipe.pretrain.data import CITYSCAPES_TRAIN_IDS, IGNORE, SegmentationFrames
 from dipe.pretrain.model import SegmentationNet
+from dipe.train.schedule import adam
 
 __all__ = ["PretrainResult", "pretrain", "pretrain_paths", "segmentation_scores"]
 
@@ -93,7 +94,7 @@ def pretrain(cfg: Config, progress: bool = True) -> PretrainResult:
     torch.manual_seed(settings.seed)
     net = SegmentationNet(ResnetEncoder(int(cfg.method.encoder_layers), 1), NUM_CLASSES,
                           head=settings.head)
-    optimizer = torch.optim.Adam(net.parameters(), lr=settings.learning_rate)
+    optimizer = adam(net.parameters(), lr=settings.learning_rate)
     train_set = SegmentationFrames(cfg, "train")
     val_set = SegmentationFrames(cfg, "val")
     stride = max(1, len(val_set) // settings.val_max_samples)

@@ -39,7 +39,8 @@ from dipe.train.distributed import DistContext, cpu_threads, init_distributed
 from dipe.train.guards import NonFiniteLossError, first_non_finite
 from dipe.train.logger import NullLogger, RunLogger
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import learning_rate, per_rank_batch, step_learning_rate, snapshot_epochs, steps_per_epoch
+from dipe.train.schedule import (adam, learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
+                                 steps_per_epoch)
 from dipe.train.snapshots import photometric_snapshot, save_snapshot
 from dipe.train.tasks import TrainingModule, build_training_module, to_device
 from dipe.train.validate import collate, validate
@@ -172,18 +173,12 @@ def _training_module(method: Any, weights: str, decoder_weights: str | None = No
     return build_training_module(method, weights=weights, decoder_weights=decoder_weights)
 
 
-def _weights_argument(cfg: Config) -> str:
-    weights = cfg.train.weights
-    if weights in ("imagenet", "scratch") or Path(weights).is_absolute():
-        return weights
-    return str(Path(cfg.base_dir) / weights)
-
-
-def _decoder_weights_argument(cfg: Config) -> str | None:
-    weights = cfg.train.decoder_weights
-    if weights is None or Path(weights).is_absolute():
-        return weights
-    return str(Path(cfg.base_dir) / weights)
+def _weights_arguments(cfg: Config) -> dict[str, str | None]:
+    """``build_training_module``'s ``weights`` and ``decoder_weights``: the file names of
+    ``train.weights`` / ``train.decoder_weights`` resolved against ``cfg.base_dir``."""
+    weights, decoder = cfg.train.weights, cfg.train.decoder_weights
+    return {"weights": weights if weights in ("imagenet", "scratch") else str(cfg.resolve_path(weights)),
+            "decoder_weights": None if decoder is None else str(cfg.resolve_path(decoder))}
 
 
 class _Run:
@@ -283,10 +278,9 @@ class _Run:
         """Networks, optimiser, datasets and the step count; the state of a fresh run."""
         cfg, ctx = self.cfg, self.ctx
         _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
-        self.module = _training_module(cfg.method, weights=_weights_argument(cfg),
-                                       decoder_weights=_decoder_weights_argument(cfg)).to(ctx.device)
+        self.module = _training_module(cfg.method, **_weights_arguments(cfg)).to(ctx.device)
         self.parameters = [p for net in self.module.nets.values() for p in net.parameters()]
-        self.optimizer = torch.optim.Adam(self.parameters, lr=learning_rate(cfg.train, 0))
+        self.optimizer = adam(self.parameters, lr=learning_rate(cfg.train, 0))
         self.train_set, self.val_set = _datasets(cfg)
         if not 0 <= cfg.train.snapshot_index < len(self.val_set):
             raise ValueError(f"train.snapshot_index = {cfg.train.snapshot_index}: the validation "
