@@ -217,23 +217,24 @@ else:
 #    falling to 0.277 at step 144 (0.322 at 72; 0.273 -> 0.277 over the last 12 steps), but seed
 #    1 reaches 0.311 at step 96 and then swings at the *low* rate (0.376, 0.328, 0.425, 0.419), to
 #    end above its 72-step 0.363. A longer budget alone is not a recipe for the seed spread.
-# 14. **The same samples in twice the steps do** (last panel, `b4x144_*`: 144 steps of batch 4,
-#    the 576 samples of 72 steps of batch 8, lr x 0.2 after step 96): DiPE's seeds 0 / 1 / 2 end
-#    at 0.271 / 0.279 / 0.252 on validation (72 steps of 8: 0.322 / 0.363 / 0.296), and DiPE w/o
-#    Ol. m. seed 0 at 0.312 (0.322). Seed 1 and w/o Ol. m. still swing once at the high rate (to
-#    0.446 and 0.457 at step 96) and settle after the drop; seed 0's last 24 steps move its curve
-#    by 0.3 %. A step of batch 4 costs more than half of one of batch 8 on this CPU (one core per
-#    training: the networks do not halve their time with the batch); with the fused Adam the
-#    pipeline's 31 trainings took 8,744 s of work against 7,771 s (1.13x). Fewer steps do not
-#    help: 120 of batch 4 (`b4x120_*`, the drop after step 80) end at 0.304 / 0.385.
-#    `mini` now trains 144 steps of batch 4, and with it (and the fused Adam, whose different
-#    rounding alone moves a run) the pipeline's DiPE seeds end at 0.295 / 0.301 / 0.290 on
-#    validation, but at 0.275 / 0.348 / 0.270 on the Eigen test split (mean 0.298, std 0.044;
-#    the 72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047): the mean improves, the seed spread
-#    on the test split does not. DiPE w/o Ol. m. 0.335 / 0.276 / 0.264 (0.292 ± 0.038), Baseline
-#    II 0.314 / 0.327 / 0.258 (0.300 ± 0.037). The pipeline's curves are the "Validation curves"
-#    above; the depth bands of these runs are the first table below (`depth_bands_committed`),
-#    those of the 72-step runs the second (`depth_bands_72x8`).
+# 14. **The same samples in twice the steps: a better mean, not a smaller test spread** (last
+#    panel, `b4x144_*`: 144 steps of batch 4, the 576 samples of 72 steps of batch 8, lr x 0.2
+#    after step 96): DiPE's seeds 0 / 1 / 2 end at 0.271 / 0.279 / 0.252 on validation (72 steps
+#    of 8: 0.322 / 0.363 / 0.296), and DiPE w/o Ol. m. seed 0 at 0.312 (0.322). Seed 1 and w/o
+#    Ol. m. still swing once at the high rate (to 0.446 and 0.457 at step 96) and settle after
+#    the drop; seed 0's last 24 steps move its curve by 0.3 %. A step of batch 4 costs more than
+#    half of one of batch 8 on this CPU (one core per training: the networks do not halve their
+#    time with the batch); with the fused Adam the pipeline's 31 trainings took 8,744 s of work
+#    against 7,771 s (1.13x). Fewer steps do not help: 120 of batch 4 (`b4x120_*`, the drop
+#    after step 80) end at 0.304 / 0.385. `mini` now trains 144 steps of batch 4, and with it
+#    (and the fused Adam, whose different rounding alone moves a run) the pipeline's DiPE seeds
+#    end at 0.295 / 0.301 / 0.290 on validation, but at 0.275 / 0.348 / 0.270 on the Eigen test
+#    split (mean 0.298, std 0.044; the 72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047):
+#    the mean improves, the seed spread on the test split does not. DiPE w/o Ol. m. 0.335 /
+#    0.276 / 0.264 (0.292 ± 0.038), Baseline II 0.314 / 0.327 / 0.258 (0.300 ± 0.037). The
+#    pipeline's curves are the "Validation curves" above; the depth bands of these runs are the
+#    first table below (`depth_bands_committed`), those of the 72-step runs the second
+#    (`depth_bands_72x8`).
 
 # %%
 from IPython.display import Markdown
