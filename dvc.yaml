@@ -36,7 +36,7 @@ stages:
     deps:
       - data/prepared/${profile}.json
       - dipe/pretrain
-      - dipe/train/schedule.py  # its optimiser (dipe.train.schedule.adam)
+      - dipe/optim.py  # its optimiser (Adam, fused)
       - dipe/nets
       - dipe/data
       - dipe/config
@@ -63,6 +63,7 @@ stages:
         - data/prepared/${profile}.json
         - runs/${profile}/pretrain
         - dipe/train
+        - dipe/optim.py
         - dipe/nets
         - dipe/data
         - dipe/objective.py

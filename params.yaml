@@ -176,10 +176,15 @@ variants:
   monodepth2_m:         {multiscale: full_resolution, masks: [identity_automask, min_reprojection],
                          intrinsics: averaged, label: "Monodepth2-M (our re-implementation)",
                          train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
+  # mini: lr 1e-3 (2e-4 ended where it started, validation abs rel 0.90 -> 0.87: stereo's fixed
+  # baseline puts the first depth map, ~1 m everywhere, 10x too near, and the automask then drops
+  # most pixels; 1e-3 ended at 0.234 / 0.230 over seeds 0 / 1, 6e-4 at 0.245 / 0.208 with steeper
+  # last steps; probes m2s_lr*; notebook 03, "How mini learns")
   monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], frames: [0],
                          intrinsics: averaged, label: "Monodepth2-S (our re-implementation)",
-                         train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
+                         train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1},
+                         train_by_profile: {mini: {learning_rate: 1.0e-3}}}
   dorn:                 {supervision: depth, masks: [], frames: [0], label: "DORN-style ordinal regression (our re-implementation)"}
   # Table II: the KITTI depth benchmark split
   benchmark_dipe:       {dataset: kitti_benchmark, label: DiPE}

@@ -79,7 +79,7 @@ def child(spec: dict) -> dict:
     """One case in this (fresh) process: median step time and peak memory."""
     import torch
 
-    from dipe.train.schedule import adam
+    from dipe.optim import adam
     from dipe.train.tasks import build_training_module
 
     if spec["threads"]:

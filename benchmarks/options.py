@@ -12,7 +12,7 @@ fresh subprocess, then validates (``dipe.train.validate`` on the profile's valid
   the compilation, excluded from the median);
 - ``adam_loop`` / ``adam_foreach``: Adam's per-parameter loop (PyTorch's default on the CPU, the
   trainer's before it took the fused form) / its multi-tensor form, against the trainer's
-  optimiser (``dipe.train.schedule.adam``: fused) that every other row uses.
+  optimiser (``dipe.optim.adam``: fused) that every other row uses.
 
 Reported per option: median step time (steps after the first two) and of its Adam update alone
 (``optimizer.step()``), the speed-up over eager, the relative deviation of the first step's loss
@@ -47,7 +47,7 @@ def child(spec: dict) -> dict:
 
     from dipe.data import build_dataset
     from dipe.train.sampling import validation_indices
-    from dipe.train.schedule import adam
+    from dipe.optim import adam
     from dipe.train.tasks import build_training_module, to_device
     from dipe.train.validate import collate, validate
 

@@ -58,7 +58,7 @@ def build(cfg: Any, device: Any) -> tuple[Any, Any]:
     """(training module in train mode on ``device``, its Adam optimiser); scratch weights, seed 0."""
     import torch
 
-    from dipe.train.schedule import adam
+    from dipe.optim import adam
     from dipe.train.tasks import build_training_module
 
     torch.manual_seed(0)

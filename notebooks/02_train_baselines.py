@@ -35,7 +35,8 @@ print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {
 # %% [markdown]
 # ## Validation curves
 # Abs rel on the fixed validation subset, logged by the trainer (dvclive) at step 0 and after
-# every epoch; the checkpoint with the best value is evaluated.
+# every epoch; the last checkpoint is evaluated (`evaluate.checkpoint: last`, as the authors and
+# Monodepth2 evaluate the final weights).
 
 # %%
 show_curves(stage, ["I", "II"])

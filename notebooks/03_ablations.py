@@ -102,7 +102,8 @@ else:
 # pretrained together (`pretrain.head: decoder`; `$PRETRAIN` in their settings is the folder that
 # `python -m dipe pretrain --set pretrain.head=decoder` writes); `b4x144` 6 epochs of 24 steps of
 # batch 4 (lr x 0.2 after step 96; the recipe since, on the loop form of Adam that the trainer used
-# before it took the fused one), `b4x120` 6 epochs of 20 (after step 80). Items 1-13 measured the
+# before it took the fused one), `b4x120` 6 epochs of 20 (after step 80); `m2s_lrX` Monodepth2-S
+# (stereo) at lr X on the recipe (fused Adam). Items 1-13 measured the
 # earlier recipe, 72 steps of batch 8 (6 epochs of 12, lr x 0.2 after step 48). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
@@ -235,6 +236,24 @@ else:
 #    pipeline's curves are the "Validation curves" above; the depth bands of these runs are the
 #    first table below (`depth_bands_committed`), those of the 72-step runs the second
 #    (`depth_bands_72x8`).
+# 15. **The stereo row needs a larger rate** (last panel, `m2s_*`): Monodepth2-S at the recipe's
+#    2e-4 ended where it started (validation abs rel 0.900 at step 0, 0.875 at step 144;
+#    `m2s_lr2e-4_s0`, the pipeline's run before this change). Stereo's known baseline fixes the
+#    scale, and the untrained network's depth map (about 0.2 units everywhere, the sigmoid at 0.5)
+#    is 1.1 m after Monodepth2's x 5.4: 10x too near, some 60 px of disparity at 192 px where
+#    the scene has 3-10. Warped at it, the partner image matches worse than not warped at all
+#    (mean L1 0.133 against 0.073 on training samples; 0.024 at the ground-truth depth, which also
+#    confirms the stereo transform's sign), so the identity automask keeps only 31-32 % of the
+#    pixels from the first step to the last, and what gradient is left comes from far-off matches.
+#    A monocular row starts from a pose near zero, where the warp is near the identity and every
+#    pixel's gradient is local. At 6e-4 and 1e-3 the stereo row learns: 0.245 / 0.208 and
+#    0.234 / 0.230 on validation (seeds 0 / 1), the automask keeping 84-85 % of the pixels at
+#    the end with 1e-3. `mini` trains it at 1e-3, whose last 24 steps are the flatter (-5.6 % /
+#    -1.4 % against -7.9 % / -9.9 %), set as `variants.monodepth2_s.train_by_profile.mini` in
+#    params.yaml (the paper profile keeps 1e-4); Tables I and IV say so in their notes. The
+#    pipeline's run of it repeats the probe to the last digit (0.2342 at step 144) and ends at
+#    0.250 on the Eigen test split (0.872 before), background 0.177 and dynamic objects 0.524, the
+#    lowest of every row in both (Table IV).
 
 # %%
 from IPython.display import Markdown
@@ -275,6 +294,8 @@ panels = {
                                                              "r_c12x12_s1"],
     "batch 4: 144 steps (b4x144; b2w: w/o Ol. m.) or 120 (b4x120)": [
         "r_b4x144_s0", "r_b4x144_s1", "r_b4x144_s2", "r_b4x144_b2w_s0", "r_b4x120_s0", "r_b4x120_s1"],
+    "Monodepth2-S (stereo): lr 2e-4, 6e-4, 1e-3; seeds 0 / 1": [
+        "r_m2s_lr2e-4_s0", "r_m2s_lr6e-4_s0", "r_m2s_lr6e-4_s1", "r_m2s_lr1e-3_s0", "r_m2s_lr1e-3_s1"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]

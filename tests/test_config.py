@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,7 @@ import pytest
 import yaml
 
 from dipe.config import ConfigError, load_config, load_params, resolve, validate_all
+from dipe.train.state import code_fingerprint
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -69,6 +71,50 @@ def test_variant_train_block_and_cli_overrides(params):
     assert cfg.train.epochs == 7 and cfg.train.batch_size == 3 and cfg.method.scale_factor == 0.5
     # the smoke profile's other settings survive
     assert cfg.train.height == p["profiles"]["smoke"]["train"]["height"]
+
+
+def test_train_by_profile_applies_under_its_profile_only(params):
+    p = copy.deepcopy(params)
+    p["variants"]["long"] = {"train": {"epochs": 7, "learning_rate": 3e-4},
+                             "train_by_profile": {"smoke": {"learning_rate": 9e-4}}}
+    smoke = resolve(p, "long", "smoke")
+    assert smoke.train.learning_rate == 9e-4 and smoke.train.epochs == 7  # above the variant's train
+    assert resolve(p, "long", "smoke", overrides=["train.learning_rate=5e-4"]).train.learning_rate == 5e-4
+    assert resolve(p, "long", "mini").train.learning_rate == 3e-4  # another profile: untouched
+    assert resolve(p, "long", "mini").method == resolve(p, "dipe", "mini").method
+
+
+@pytest.mark.parametrize("block, expected", [
+    ({"smok": {"epochs": 3}}, r"variants\.dipe\.train_by_profile: 'smok' is not a profile.*did you mean 'smoke'\?"),
+    ({"smoke": {"epoch": 3}}, r"unknown key 'epoch' in variants\.dipe\.train_by_profile\.smoke; did you mean 'epochs'\?"),
+    ({"smoke": {"epochs": "many"}}, r"variants\.dipe\.train_by_profile\.smoke\.epochs"),
+    ({"smoke": [1]}, r"variants\.dipe\.train_by_profile\.smoke: expected a mapping"),
+    (["smoke"], r"variants\.dipe\.train_by_profile: expected a mapping"),
+])
+def test_train_by_profile_errors_name_where(params, block, expected):
+    p = copy.deepcopy(params)
+    p["variants"]["dipe"]["train_by_profile"] = block
+    with pytest.raises(ConfigError, match=expected):
+        resolve(p, "dipe", "mini")  # checked whichever profile is resolved
+
+
+def test_resolve_path_against_base_dir(params, tmp_path):
+    cfg = resolve(params, "dipe", "mini", base_dir=tmp_path)
+    assert cfg.resolve_path("runs/x.pt") == tmp_path / "runs/x.pt"
+    assert cfg.resolve_path("/abs/x.pt") == Path("/abs/x.pt")
+    assert dataclasses.replace(cfg, base_dir=None).resolve_path("runs/x.pt") == Path("runs/x.pt")
+
+
+def test_code_fingerprint_covers_the_synthetic_worlds_manifest(params, tmp_path):
+    p = copy.deepcopy(params)
+    p["profiles"]["mini"]["data"]["root"] = "world"
+    cfg = resolve(p, "dipe", "mini", base_dir=tmp_path)  # data.root resolves beside params.yaml
+    without = code_fingerprint(cfg)
+    (tmp_path / "world").mkdir()
+    (tmp_path / "world" / "synthetic_manifest.json").write_text('{"seed": 0}')
+    first = code_fingerprint(cfg)
+    (tmp_path / "world" / "synthetic_manifest.json").write_text('{"seed": 1}')
+    assert len({without, first, code_fingerprint(cfg)}) == 3
 
 
 def test_profile_selection_default_and_explicit(params):

@@ -16,19 +16,16 @@ ALLOWED = {
     "data": {"geometry"},
     "synthetic": {"geometry"},
     "evaluate": {"data", "nets", "geometry", "metrics"},
-    "metrics": set(),
-    "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics"},
+    "metrics": set(), "optim": set(),
+    "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics", "optim"},
     "report": {"evaluate"},
     "predict": {"data", "nets"},
-    # pretrain -> train: only for the shared optimiser, dipe.train.schedule.adam (the fused Adam
-    # that the trainer and the pretraining use). A stopgap: dipe/__init__.py's rule does not list
-    # it; the optimiser belongs below both parts and moves there with the next change that
-    # retrains the pipeline anyway (any edit under dipe/ changes every run's code fingerprint).
-    "pretrain": {"data", "nets", "geometry", "train"},
+    "pretrain": {"data", "nets", "geometry", "optim"},
     "repro": set(),
 }
-# parts that may not import even BASE: the rule's foundations and the pure metric functions
-STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set()}
+# parts that may not import even BASE: the rule's foundations, the pure metric functions and the
+# optimiser
+STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set(), "optim": set()}
 ROUTERS = {"cli", "__main__"}  # dipe/cli.py routes every subcommand (lazily) and may import anything
 
 

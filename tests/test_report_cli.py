@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 
 from dipe.cli import main  # noqa: E402
 from dipe.io import atomic_write_json  # noqa: E402
-from dipe.report.cli import profile_note, variant_labels  # noqa: E402
+from dipe.report.cli import profile_note, training_notes, variant_labels  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 METRICS = {"abs_rel": 0.2345, "sq_rel": 1.5, "rmse": 5.0, "rmse_log": 0.3, "a1": 0.7, "a2": 0.9,
@@ -70,3 +70,13 @@ def test_variant_labels_and_profile_note():
     assert variant_labels(params) == {"dipe": "DiPE", "m2": "Monodepth2 (ours)", "x": "DiPE"}
     assert "synthetic" not in profile_note("paper", False)
     assert "synthetic" in profile_note("mini", True)
+
+
+def test_training_notes_name_each_variants_own_settings_under_the_profile():
+    params = {"method": {"label": "DiPE"},
+              "variants": {"dipe": {}, "m2s": {"label": "Monodepth2-S",
+                                               "train_by_profile": {"mini": {"learning_rate": 1e-3}}}}}
+    assert training_notes(params, "paper") == {}
+    assert training_notes(params, "mini") == {
+        "m2s": "Monodepth2-S (`m2s`) trains under `mini` with learning_rate 0.001 "
+               "(variants.m2s.train_by_profile)."}

@@ -267,6 +267,17 @@ def test_labels_name_our_reimplementations(paper):
     assert "`monodepth2_m` Monodepth2-M (our re-implementation)" in text
 
 
+def test_variant_notes_go_to_the_tables_that_show_the_variant(tmp_path, paper):
+    notes = {"monodepth2_s": "M2-S trains with another rate.", "baseline2_weighted_seed1": "seed note."}
+    tables = {t.id: t for t in build_tables(tmp_path, paper, table_ids=["I", "II", "III"], variant_notes=notes,
+                                            replicates={"baseline2_weighted": ["baseline2_weighted_seed1"]})}
+    assert "M2-S trains with another rate." in tables["I"].notes
+    assert "seed note." in tables["III"].notes  # a replicate of a row the table shows
+    assert not any("M2-S" in n or "seed note" in n for n in tables["II"].notes)
+    assert "M2-S trains with another rate." not in tables["III"].notes
+    assert "M2-S trains with another rate." in render_markdown(tables["I"])
+
+
 def test_notes_and_markers(paper):
     text = render_markdown(build_table(paper.table("I"), {}, notes=["Reproduced under `smoke`."]))
     assert "Gordon et al. ‡" in text and 'printed "0959"' in text

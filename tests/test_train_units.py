@@ -22,7 +22,8 @@ from dipe.train.logger import truncate_curves
 from dipe.train.sampling import epoch_indices, validation_indices
 from dipe.config import ConfigError
 from dipe.errors import CheckpointError
-from dipe.train.schedule import (adam, learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
+from dipe.optim import adam
+from dipe.train.schedule import (learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
                                  steps_per_epoch)
 from dipe.train.state import capture_rng, config_differences, restore_rng, run_identity
 from dipe.train.tasks import TrainingModule

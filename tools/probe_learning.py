@@ -33,7 +33,8 @@ from dipe.config import load_config, to_dict
 from dipe.data import batch_to_device
 from dipe.train.loop import _datasets, _seed_everything, _training_module, _weights_arguments
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import adam, learning_rate, step_learning_rate
+from dipe.optim import adam
+from dipe.train.schedule import learning_rate, step_learning_rate
 from dipe.train.validate import collate, image_depth_errors
 
 

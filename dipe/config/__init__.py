@@ -5,12 +5,14 @@
 ``profile``
     the active profile name (``smoke``, ``mini`` or ``paper``).
 ``profiles``
-    one block per profile with its ``data``, ``synthetic``, ``train`` and ``evaluate`` settings.
+    one block per profile with its ``data``, ``synthetic``, ``train``, ``evaluate`` and
+    ``pretrain`` settings.
 ``method``
     the base method configuration: DiPE as the paper defines it.
 ``variants``
     named entries, each a small set of overrides of ``method`` (and optionally of ``train`` under a
-    ``train:`` key). A new ablation is a new entry here and nothing else.
+    ``train:`` key, and of one profile's ``train`` under ``train_by_profile: {<profile>: {...}}``).
+    A new ablation is a new entry here and nothing else.
 ``paths``
     where runs (checkpoints, logs) and results are written.
 ``pipeline``
@@ -21,10 +23,10 @@
     variants that repeat it with other seeds (the tables show mean ± std over them; checked by
     :func:`pipeline_replicates`).
 
-Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` ← command-line overrides
-(``key.sub=value``). Every key is validated against the dataclasses below; an unknown key names
-itself, where it sits, and the closest valid key; a wrong type or an out-of-range value names key
-and value.
+Resolution: ``profiles[profile]`` ← ``method`` ← ``variants[variant]`` (its ``train``, then its
+``train_by_profile[profile]``) ← command-line overrides (``key.sub=value``). Every key is
+validated against the dataclasses below; an unknown key names itself, where it sits, and the
+closest valid key; a wrong type or an out-of-range value names key and value.
 
 This module depends on nothing else in ``dipe`` but ``dipe.errors``. Its command line,
 ``python -m dipe config``, is ``dipe.config.cli``.
@@ -467,8 +469,9 @@ class Config:
         return Path(self.base_dir) / self.paths.results
 
     def resolve_path(self, path: str) -> Path:
-        """``path`` as it is when absolute, else against ``base_dir`` (a path in params.yaml)."""
-        return Path(path) if Path(path).is_absolute() else Path(self.base_dir) / path
+        """``path`` as it is when absolute or without a ``base_dir``, else against ``base_dir``
+        (a path in params.yaml)."""
+        return Path(path) if Path(path).is_absolute() or self.base_dir is None else Path(self.base_dir) / path
 
     def data_path(self, name: str) -> Path:
         """Where dataset ``name`` lives (``kitti_raw``, ``splits``, ``cityscapes``, ...)."""
@@ -715,6 +718,24 @@ def pipeline_training(params: Mapping[str, Any]) -> list[str]:
     return list(names)
 
 
+def _train_by_profile(block: Any, variant: str, profile: str, profiles: Mapping[str, Any]) -> dict[str, Any]:
+    """``variants.<variant>.train_by_profile.<profile>``: the variant's own training settings
+    under one profile (e.g. a row that needs another rate in a short run), checked: every key
+    must be a profile, every value a mapping of ``train`` keys."""
+    if block is None:
+        return {}
+    where = f"variants.{variant}.train_by_profile"
+    if not isinstance(block, Mapping):
+        raise ConfigError(f"{where}: expected a mapping profile -> train settings")
+    for name, entry in block.items():
+        if name not in profiles:
+            raise ConfigError(f"{where}: {name!r} is not a profile under 'profiles'" + _suggest(str(name), profiles))
+        if not isinstance(entry, Mapping):
+            raise ConfigError(f"{where}.{name}: expected a mapping of train settings")
+        _build(TrainConfig, entry, f"{where}.{name}")
+    return dict(block.get(profile) or {})
+
+
 def resolve(
     params: Mapping[str, Any],
     variant: str = "dipe",
@@ -750,6 +771,8 @@ def resolve(
         if not isinstance(vt, Mapping):
             raise ConfigError(f"variants.{variant}.train: expected a mapping")
         train = _merge(train, vt)
+    by_profile = _train_by_profile(variant_block.pop("train_by_profile", None), variant, profile, profiles)
+    train = _merge(train, by_profile)
     # validate the variant's own keys first, so its errors say where they are
     _build(MethodConfig, variant_block, f"variants.{variant}")
     _build(MethodConfig, method, "method")

@@ -29,7 +29,7 @@ from dipe.io import atomic_write_bytes, atomic_write_json
 from dipe.nets import ResnetEncoder
 from dipe.pretrain.data import CITYSCAPES_TRAIN_IDS, IGNORE, SegmentationFrames
 from dipe.pretrain.model import SegmentationNet
-from dipe.train.schedule import adam
+from dipe.optim import adam
 
 __all__ = ["PretrainResult", "pretrain", "pretrain_paths", "segmentation_scores"]
 

@@ -13,7 +13,7 @@ from dipe.report.paper import load_paper_numbers, unknown_variants
 from dipe.report.render import write_tables
 from dipe.report.tables import build_tables
 
-__all__ = ["add_arguments", "main", "variant_labels", "profile_note"]
+__all__ = ["add_arguments", "main", "variant_labels", "profile_note", "training_notes"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,6 +42,20 @@ def profile_note(profile: str, synthetic: bool) -> str:
     return text + "."
 
 
+def training_notes(params: Mapping[str, Any], profile: str) -> dict[str, str]:
+    """variant -> a table note for each variant that trains with settings of its own under
+    ``profile`` (``variants.<v>.train_by_profile.<profile>``), e.g. another rate in a short run."""
+    labels = variant_labels(params)
+    notes = {}
+    for name, block in (params.get("variants") or {}).items():
+        own = ((block or {}).get("train_by_profile") or {}).get(profile) or {}
+        if own:
+            settings = ", ".join(f"{key} {value}" for key, value in own.items())
+            notes[name] = (f"{labels[name]} (`{name}`) trains under `{profile}` with {settings} "
+                           f"(variants.{name}.train_by_profile).")
+    return notes
+
+
 def main(args: argparse.Namespace) -> int:
     params = load_params(args.params)
     cfg = load_config(args.fig3_variant, args.profile, args.overrides, args.params)
@@ -52,7 +66,8 @@ def main(args: argparse.Namespace) -> int:
               "(their rows show —)")
     tables = build_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
                           notes=[profile_note(cfg.profile, cfg.data.synthetic)],
-                          replicates=pipeline_replicates(params))
+                          replicates=pipeline_replicates(params),
+                          variant_notes=training_notes(params, cfg.profile))
     paths = write_tables(cfg.results_dir, tables)
     for path in paths:
         print(f"wrote {path}")

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from dipe.config import find_repo_root, load_config, load_params, pipeline_replicates
-from dipe.report.cli import profile_note, variant_labels
+from dipe.report.cli import profile_note, training_notes, variant_labels
 from dipe.report.paper import load_paper_numbers
 from dipe.report.render import render_markdown, write_table
 from dipe.report.tables import Table, build_tables
@@ -48,7 +48,8 @@ class Stage:
         """Build the tables from the metrics and write each as md/csv/tex under results/tables."""
         tables = build_tables(self.metrics_root, load_paper_numbers(), self.labels(), table_ids,
                               notes=[profile_note(self.profile, self.synthetic)],
-                              replicates=pipeline_replicates(self.params))
+                              replicates=pipeline_replicates(self.params),
+                              variant_notes=training_notes(self.params, self.profile))
         for table in tables:
             write_table(table, self.results / "tables")
         return tables

@@ -290,9 +290,12 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  labels: Mapping[str, str] | None = None,
                  table_ids: Iterable[str] | None = None,
                  notes: Sequence[str] = (),
-                 replicates: Mapping[str, Sequence[str]] | None = None) -> list[Table]:
+                 replicates: Mapping[str, Sequence[str]] | None = None,
+                 variant_notes: Mapping[str, str] | None = None) -> list[Table]:
     """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
-    as in :func:`build_table` (params.yaml's ``pipeline.replicates``)."""
+    as in :func:`build_table` (params.yaml's ``pipeline.replicates``); ``variant_notes``:
+    variant -> a note that every table showing it (or one of its replicates) carries."""
+    variant_notes = variant_notes or {}
     replicates = replicates or {}
     paper = paper or load_paper_numbers()
     ids = list(table_ids) if table_ids is not None else list(paper.tables)
@@ -304,6 +307,8 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
         files = load_protocol(results_dir, spec.protocol,
                               own + [r for reps in repeats.values() for r in reps])
         extra = protocol_notes(spec.protocol, [files[v] for v in own])
+        shown = own + [r for reps in repeats.values() for r in reps]
+        extra += [variant_notes[v] for v in dict.fromkeys(shown) if v in variant_notes]
         tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
                                   replicates=repeats))
     return tables

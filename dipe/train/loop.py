@@ -34,12 +34,13 @@ from dipe.config import Config, load_config, to_dict
 from dipe.data import worker_init_fn
 from dipe.errors import CheckpointError
 from dipe.io import atomic_write_bytes, atomic_write_json, load_checkpoint, read_json
+from dipe.optim import adam
 from dipe.train import state as run_state
 from dipe.train.distributed import DistContext, cpu_threads, init_distributed
 from dipe.train.guards import NonFiniteLossError, first_non_finite
 from dipe.train.logger import NullLogger, RunLogger
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
-from dipe.train.schedule import (adam, learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
+from dipe.train.schedule import (learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
                                  steps_per_epoch)
 from dipe.train.snapshots import photometric_snapshot, save_snapshot
 from dipe.train.tasks import TrainingModule, build_training_module, to_device

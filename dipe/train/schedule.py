@@ -3,33 +3,14 @@ per epoch and the epochs at which the Fig. 3 snapshots are taken.
 
 The learning rate is a step function of the epoch (Adam, the paper's lr 1e-4 divided by 5 after
 epochs 15 and 18 of 20); being a pure function, a resumed run needs no scheduler object to restore.
-:func:`adam` builds the optimiser itself, the one every training and the pretraining use.
+The optimiser itself is :func:`dipe.optim.adam`.
 """
 
 from __future__ import annotations
 
-from typing import Iterable
-
-import torch
-
 from dipe.config import ConfigError, TrainConfig
 
-__all__ = ["adam", "learning_rate", "step_learning_rate", "per_rank_batch", "steps_per_epoch", "snapshot_epochs"]
-
-
-_FUSED_DEVICES = ("cpu", "cuda")
-
-
-def adam(parameters: Iterable[torch.nn.Parameter], lr: float) -> torch.optim.Adam:
-    """Adam with PyTorch's defaults (betas 0.9/0.999, eps 1e-8, no weight decay: the authors'
-    optimiser) over ``parameters``, in its fused form where every parameter lies on a device
-    that has one: the same update, to float rounding, in one pass over all tensors instead of a
-    Python loop of small kernels (about 5x faster on this CPU, ``python -m benchmarks options``;
-    README, "Performance")."""
-    parameters = list(parameters)
-    fused = bool(parameters) and all(p.device.type in _FUSED_DEVICES and p.dtype.is_floating_point
-                                     for p in parameters)
-    return torch.optim.Adam(parameters, lr=lr, fused=fused or None)
+__all__ = ["learning_rate", "step_learning_rate", "per_rank_batch", "steps_per_epoch", "snapshot_epochs"]
 
 
 def learning_rate(train: TrainConfig, epoch: int) -> float:

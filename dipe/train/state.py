@@ -100,9 +100,7 @@ def code_fingerprint(cfg: Config) -> str:
                 or path.suffix not in (".py", ".yaml", ".sha256")):
             continue
         digest.update(str(relative).encode() + b"\0" + path.read_bytes())
-    root = Path(cfg.data.root)
-    root = root if root.is_absolute() or cfg.base_dir is None else Path(cfg.base_dir) / root
-    manifest = root / "synthetic_manifest.json"
+    manifest = cfg.resolve_path(cfg.data.root) / "synthetic_manifest.json"
     if cfg.data.synthetic and manifest.is_file():
         digest.update(b"world\0" + manifest.read_bytes())
     return digest.hexdigest()
