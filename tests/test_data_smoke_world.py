@@ -95,3 +95,36 @@ def test_odometry_snippets(world):
         snippets = list(odometry_snippets(c, sequence, 5))
         assert len(snippets) == frames - 5  # the authors' range(N - 5)
         np.testing.assert_allclose(snippets[0].poses[:, 3], np.tile([0, 0, 0, 1], (5, 1)))
+
+
+def test_the_stereo_partner_warps_onto_the_target_at_the_true_depth(world):
+    """Closed-form check of the stereo path end to end: the partner image, warped into the target
+    through ``stereo_T`` (Monodepth2's 0.1 baseline) at the velodyne depth / 5.4 (the convention's
+    scale), matches the target far better than unwarped, and better than with the transform's
+    sign flipped."""
+    import torch
+
+    from dipe.data.datasets import build_dataset
+    from dipe.evaluate.eigen import STEREO_SCALE_FACTOR
+    from dipe.geometry import backproject, project, sample
+
+    dataset = build_dataset(cfg(world, "monodepth2_s"), "train", augment=False, with_depth=True)
+    errors = {"true": [], "flipped": [], "unwarped": []}
+    for index in range(len(dataset)):
+        item = dataset[index]
+        target = item["color"][0][0].float()[None] / 255
+        partner = item["stereo_color"][0].float()[None] / 255
+        height, width = target.shape[-2:]
+        gt = torch.nn.functional.interpolate(item["depth_gt"][None], (height, width), mode="nearest")
+        valid = (gt > 0)[:, 0]
+        depth = torch.where(gt > 0, gt / STEREO_SCALE_FACTOR, torch.ones_like(gt))
+        K = item["K"][None]
+        for name, sign in (("true", 1.0), ("flipped", -1.0)):
+            T = item["stereo_T"][None].clone()
+            T[:, 0, 3] *= sign
+            warped = sample(partner, project(backproject(depth, torch.inverse(K)), K, T, height, width).grid)
+            errors[name].append((warped - target).abs().mean(1)[valid])
+        errors["unwarped"].append((partner - target).abs().mean(1)[valid])
+    mean = {name: torch.cat(values).mean().item() for name, values in errors.items()}
+    assert mean["true"] < 0.5 * mean["unwarped"], mean
+    assert mean["true"] < 0.5 * mean["flipped"], mean
