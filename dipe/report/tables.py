@@ -304,10 +304,9 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
         spec = paper.table(table_id)
         own = spec.variants()
         repeats = {v: list(replicates[v]) for v in own if v in replicates}
-        files = load_protocol(results_dir, spec.protocol,
-                              own + [r for reps in repeats.values() for r in reps])
-        extra = protocol_notes(spec.protocol, [files[v] for v in own])
         shown = own + [r for reps in repeats.values() for r in reps]
+        files = load_protocol(results_dir, spec.protocol, shown)
+        extra = protocol_notes(spec.protocol, [files[v] for v in own])
         extra += [variant_notes[v] for v in dict.fromkeys(shown) if v in variant_notes]
         tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
                                   replicates=repeats))
