@@ -24,7 +24,10 @@ objective on the un-jittered pyramids).
 + backward + optimiser with the real loader, and on one cached batch, against ``networks_fwd_bwd``:
 the networks' forward and backward alone on the same batch (a surrogate loss: the sum of the
 outputs' means); the three interleaved, twice the repeats. The issue's target: whole step (real
-loader) <= 1.15 x networks_fwd_bwd.
+loader) <= 1.15 x networks_fwd_bwd. Those steps come first in a training, when the frame cache
+is still filling; so ``loader_over_training`` also takes the loader alone (next batch, to the
+device) through one whole training's batches from a fresh dataset, as a training meets them:
+its mean per step (the run's loader time over its steps) against the cached-batch step.
 """
 
 from __future__ import annotations
@@ -184,6 +187,24 @@ def whole_steps(module: Any, optimizer: Any, stream: Iterator[Any], raw: Any, ca
     return watch.summary()
 
 
+def loader_over_training(cfg: Any, device: Any) -> dict:
+    """The loader alone over one whole training's batches (``train.epochs`` epochs in the
+    trainer's order, a fresh dataset whose frame cache fills as a training's does): per-step
+    Stopwatch summary and the mean CPU and wall seconds per step."""
+    from dipe.data import build_dataset
+    from dipe.train.schedule import steps_per_epoch
+
+    steps = cfg.train.epochs * steps_per_epoch(cfg.train, len(build_dataset(cfg, "train")), cfg.batch_size)
+    stream = batches(cfg, device)
+    watch = Stopwatch(device)
+    for _ in range(steps):
+        start = watch.mark()
+        batch_to_device(next(stream), device)
+        watch.add("loader", start, watch.mark())
+    return {"steps": steps, "per_step": watch.summary()["loader"],
+            "mean_cpu_s": sum(watch.cpu["loader"]) / steps, "mean_wall_s": sum(watch.wall["loader"]) / steps}
+
+
 def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool) -> dict:
     """One scheme at one size: phases, objective backward and share, optionally the whole step."""
     cfg = config_for(scheme, size["height"], size["width"], size["batch"], settings.profile)
@@ -217,6 +238,11 @@ def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool
             "ratio_to_networks": real_s / nets_s, "ratio_cached_to_networks": cached_s / nets_s,
             "loader_overhead": real_s / cached_s - 1.0,
             "samples_per_second": size["batch"] / real_s, "target_ratio": 1.15}
+        over_training = loader_over_training(cfg, device)
+        loader_s = over_training[f"mean_{clock}_s"]
+        row["whole_step"]["loader_over_training"] = {
+            **over_training, "loader_overhead": loader_s / cached_s,
+            "ratio_to_networks": (cached_s + loader_s) / nets_s}
     return row
 
 
@@ -253,4 +279,11 @@ def report(result: dict) -> str:
                 f"batch (loader {w['loader_overhead']:+.1%}), networks fwd+bwd {w['networks_fwd_bwd_s']:.3f} s "
                 f"-> {w['ratio_to_networks']:.2f}x (target <= {w['target_ratio']}x), "
                 f"{w['samples_per_second']:.1f} samples/s")
+            t = w.get("loader_over_training")
+            if t:
+                loader_s = t["mean_" + result["clock"] + "_s"]
+                lines.append(
+                    f"  over one whole training ({t['steps']} steps, the frame cache filling as in a run): loader "
+                    f"{loader_s:.3f} s per step "
+                    f"({t['loader_overhead']:+.1%} of the cached-batch step) -> {t['ratio_to_networks']:.2f}x")
     return "\n".join(lines)

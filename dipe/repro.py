@@ -1,22 +1,25 @@
-"""``python -m dipe repro``: ``dvc repro`` with the training stages run side by side.
+"""``python -m dipe repro``: ``dvc repro`` with the per-variant stages run side by side.
 
 DVC runs one stage at a time. A ``mini`` training step (192x64, batch 8) does not keep two cores
 busy: one training on two threads gave 7.3 samples/s, two trainings on one core each 4.7 samples/s
 apiece, 9.4 together (README, "Performance"). So on a machine with cores to spare this
 
 1. reproduces what every training depends on (``dvc repro pretrain``: the data, the shared start);
-2. runs the ``train@<variant>`` stages in ``jobs`` lanes, each lane pinned to its own share of the
-   cores and taking the next stage when it finishes one; each stage is ``dvc --wait-for-lock
-   repro --single-item train@<variant>``, DVC's documented way to run independent stages in parallel (a stage
-   releases the repository lock while its command runs and takes it back to write ``dvc.lock``;
-   ``--single-item``: a lane neither checks nor locks the stages upstream, reproduced in step 1,
-   whose outputs another lane's DVC holds locked while its stage runs);
-3. runs ``dvc repro`` for the rest (evaluation, reports, notebooks).
+2. runs the ``train@<variant>`` and ``eval_<protocol>@<variant>`` stages in ``jobs`` lanes, each
+   lane pinned to its own share of the cores and taking the next stage that is ready when it
+   finishes one: an evaluation is ready once the stages it depends on in DVC's graph (its
+   variant's training) have run, and goes before the trainings still waiting, so evaluations run
+   beside the trainings instead of one by one after them. Each stage is ``dvc --wait-for-lock
+   repro --single-item <stage>``, DVC's documented way to run independent stages in parallel (a
+   stage releases the repository lock while its command runs and takes it back to write
+   ``dvc.lock``; ``--single-item``: a lane neither checks nor locks the stages upstream, which
+   step 1 or an earlier lane reproduced, and whose outputs another lane's DVC may hold locked);
+3. runs ``dvc repro`` for the rest (the tables' notebooks).
 
 It is the pipeline ``dvc repro`` runs, with the same stages, commands and ``dvc.lock``; a stage
 whose inputs did not change is skipped, as ``dvc repro`` would. The numbers do not depend on the
 number of lanes where ``train.cpu_threads`` fixes each training's thread count (``mini``: 1).
-Each stage's output goes to ``runs/repro-logs/<stage>.log``.
+Each lane stage's output goes to ``runs/repro-logs/<stage>.log``.
 """
 
 from __future__ import annotations
@@ -30,9 +33,10 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Collection, Mapping, Sequence
 
-__all__ = ["lane_cores", "default_jobs", "train_stages", "run_lanes", "LaneResult"]
+__all__ = ["lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "dvc_upstream", "run_lanes",
+           "LaneResult"]
 
 LOG_DIR = Path("runs") / "repro-logs"
 
@@ -82,6 +86,54 @@ def train_stages(stage_names: Sequence[str]) -> list[str]:
     return [name.strip() for name in stage_names if name.strip().startswith("train@")]
 
 
+LANE_STAGE_PREFIXES = ("train@", "eval_")
+"""The per-variant stages the lanes run: trainings and their evaluations (``eval_<protocol>@<variant>``)."""
+
+
+def lane_stages(stage_names: Sequence[str]) -> list[str]:
+    """The stages the lanes run, in lane order: the evaluations first (a lane takes the first
+    *ready* stage, so an evaluation runs as soon as its training has, before the trainings still
+    waiting), then the trainings; each group in ``dvc stage list``'s order."""
+    names = [name.strip() for name in stage_names if name.strip()]
+    evaluations = [n for n in names if n.startswith("eval_") and "@" in n]
+    return evaluations + train_stages(names)
+
+
+def stage_needs(stages: Collection[str], upstream: Mapping[str, Collection[str]]) -> dict[str, set[str]]:
+    """For each of ``stages``: the other ``stages`` it depends on, directly or through stages
+    outside the set (``upstream``: stage -> the stages whose outputs it reads, DVC's graph).
+    Raises ValueError on a cycle."""
+    wanted = set(stages)
+    needs: dict[str, set[str]] = {}
+    for stage in stages:
+        seen: set[str] = set()
+        todo = list(upstream.get(stage, ()))
+        while todo:
+            name = todo.pop()
+            if name == stage:
+                raise ValueError(f"stage {stage!r} depends on itself through DVC's graph")
+            if name not in seen:
+                seen.add(name)
+                todo.extend(upstream.get(name, ()))
+        needs[stage] = seen & wanted
+    return needs
+
+
+def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
+    """DVC's stage graph of the repository at ``root``: stage -> the stages it depends on (the
+    ones whose outputs are among its dependencies), by stage name (as ``dvc stage list --name-only``
+    gives them; one dvc.yaml), from ``dvc.repo.Repo(root).index.graph``,
+    whose edges run from a stage to its dependencies."""
+    from dvc.repo import Repo
+
+    with Repo(str(root)) as repo:
+        graph = repo.index.graph
+        upstream: dict[str, set[str]] = {stage.name: set() for stage in graph.nodes}
+        for stage, dependency in graph.edges:
+            upstream[stage.name].add(dependency.name)
+    return upstream
+
+
 @dataclass
 class LaneResult:
     """What the lanes did: ``seconds`` per stage run, the ``failed`` stages (with their logs)."""
@@ -92,30 +144,48 @@ class LaneResult:
 
 def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
               run_stage: Callable[[str, Sequence[int]], int],
-              on_done: Callable[[str, int, float], None] = lambda *_: None) -> LaneResult:
-    """Run ``run_stage(stage, cores) -> exit code`` for every stage, one lane per share of cores,
-    each lane taking the next stage from a shared queue. After a failure no lane starts a new
-    stage (those running finish), as ``dvc repro`` stops at its first failing stage."""
-    pending: "queue.Queue[str]" = queue.Queue()
-    for stage in stages:
-        pending.put(stage)
-    result, lock, stop = LaneResult(), threading.Lock(), threading.Event()
+              on_done: Callable[[str, int, float], None] = lambda *_: None,
+              needs: Mapping[str, Collection[str]] | None = None) -> LaneResult:
+    """Run ``run_stage(stage, cores) -> exit code`` for every stage, one lane per share of cores.
+    A free lane takes the first stage in ``stages`` order that is ready: every stage it
+    ``needs`` (among ``stages``) has finished, successfully; a lane with nothing ready waits
+    for a running stage to finish. After a failure no lane starts a new stage (those running
+    finish), as ``dvc repro`` stops at its first failing stage."""
+    needs = {stage: set(needs.get(stage, ())) & set(stages) if needs else set() for stage in stages}
+    _check_order_exists(needs)
+    pending = list(stages)
+    finished: set[str] = set()
+    result, ready_or_done = LaneResult(), threading.Condition()
+
+    def take() -> str | None:
+        """The next ready stage (called with the condition held), or None when none is left."""
+        while pending and not result.failed:
+            for stage in pending:
+                if needs[stage] <= finished:
+                    pending.remove(stage)
+                    return stage
+            ready_or_done.wait()
+        return None
 
     def lane(cores: Sequence[int]) -> None:
-        while not stop.is_set():
-            try:
-                stage = pending.get_nowait()
-            except queue.Empty:
+        while True:
+            with ready_or_done:
+                stage = take()
+            if stage is None:
                 return
-            start = time.perf_counter()
-            code = run_stage(stage, cores)
-            seconds = time.perf_counter() - start
-            with lock:
-                result.seconds[stage] = seconds
-                if code != 0:
-                    result.failed[stage] = LOG_DIR / f"{stage}.log"
-                    stop.set()
-                on_done(stage, code, seconds)
+            start, code = time.perf_counter(), -1
+            try:
+                code = run_stage(stage, cores)
+            finally:
+                seconds = time.perf_counter() - start
+                with ready_or_done:
+                    result.seconds[stage] = seconds
+                    if code == 0:
+                        finished.add(stage)
+                    else:
+                        result.failed[stage] = LOG_DIR / f"{stage}.log"
+                    on_done(stage, code, seconds)
+                    ready_or_done.notify_all()
 
     threads = [threading.Thread(target=lane, args=(list(c),), daemon=True) for c in shares]
     for thread in threads:
@@ -123,6 +193,17 @@ def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
     for thread in threads:
         thread.join()
     return result
+
+
+def _check_order_exists(needs: Mapping[str, Collection[str]]) -> None:
+    """ValueError naming a stage on a cycle of ``needs`` (lanes would wait for it forever)."""
+    left = {stage: set(n) for stage, n in needs.items()}
+    while left:
+        free = [stage for stage, n in left.items() if not n & left.keys()]
+        if not free:
+            raise ValueError(f"run_lanes: the stages {', '.join(sorted(left))} wait for each other")
+        for stage in free:
+            del left[stage]
 
 
 def _dvc(*args: str) -> list[str]:
@@ -179,17 +260,19 @@ def main(args: argparse.Namespace) -> int:
     if listed.returncode:
         print(listed.stderr, file=sys.stderr)
         return 1
-    stages = train_stages(listed.stdout.splitlines())
-    print(f"repro: {len(stages)} training stages in {jobs} lane(s), cores "
-          + " | ".join(",".join(map(str, s)) for s in shares) + f"; logs in {LOG_DIR}/", flush=True)
-    bar = tqdm(total=len(stages), desc="training stages", unit="stage")
+    stages = lane_stages(listed.stdout.splitlines())
+    needs = stage_needs(stages, dvc_upstream())
+    trainings = sum(stage.startswith("train@") for stage in stages)
+    print(f"repro: {trainings} training and {len(stages) - trainings} evaluation stages in {jobs} lane(s), "
+          "cores " + " | ".join(",".join(map(str, s)) for s in shares) + f"; logs in {LOG_DIR}/", flush=True)
+    bar = tqdm(total=len(stages), desc="training and evaluation stages", unit="stage")
 
     def on_done(stage: str, code: int, seconds: float) -> None:
         bar.update(1)
         state = "ok" if code == 0 else f"FAILED (exit {code})"
         bar.write(f"  {stage}: {state} in {seconds:.0f} s")
 
-    lanes = run_lanes(stages, shares, _stage_runner(options, pin=jobs > 1), on_done)
+    lanes = run_lanes(stages, shares, _stage_runner(options, pin=jobs > 1), on_done, needs=needs)
     bar.close()
     if lanes.failed:
         for stage, log in lanes.failed.items():

@@ -37,6 +37,10 @@ def test_quick_step_on_the_smoke_world_reports_the_whole_step(tmp_path):
     assert len(whole) == 1
     assert whole[0]["ratio_to_networks"] == pytest.approx(whole[0]["real_loader_s"] / whole[0]["networks_fwd_bwd_s"])
     assert "whole weighted step" in proc.stdout
+    over = whole[0]["loader_over_training"]  # smoke: 2 epochs x 2 steps
+    assert over["steps"] == 4 and over["per_step"]["cpu"]["n"] == 4
+    assert over["loader_overhead"] == pytest.approx(over["mean_cpu_s"] / whole[0]["cached_batch_s"])
+    assert "over one whole training (4 steps" in proc.stdout
 
 
 def test_quick_eval_and_pipeline_write_valid_json(tmp_path):

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from dipe.config import ConfigError, load_config, load_params, resolve, validate_all
+from dipe.config import ConfigError, load_config, load_params, resolve, validate_all, variant_train_by_profile
 from dipe.train.state import code_fingerprint
 
 REPO = Path(__file__).resolve().parents[1]
@@ -82,6 +82,8 @@ def test_train_by_profile_applies_under_its_profile_only(params):
     assert resolve(p, "long", "smoke", overrides=["train.learning_rate=5e-4"]).train.learning_rate == 5e-4
     assert resolve(p, "long", "mini").train.learning_rate == 3e-4  # another profile: untouched
     assert resolve(p, "long", "mini").method == resolve(p, "dipe", "mini").method
+    assert variant_train_by_profile(p, "long", "smoke") == {"learning_rate": 9e-4}
+    assert variant_train_by_profile(p, "long", "mini") == {} == variant_train_by_profile(p, "dipe", "smoke")
 
 
 @pytest.mark.parametrize("block, expected", [

@@ -80,12 +80,14 @@ def smoke_repo(tmp_path_factory) -> Path:
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
     subprocess.run(["git", "add", "-A"], cwd=root, check=True)
     subprocess.run([*git, "commit", "-qm", "copy"], cwd=root, check=True)
-    # `./run.sh repro`: the training stages in two lanes (one core each), then `dvc repro`
+    # `./run.sh repro`: the training and evaluation stages in two lanes (one core each), then `dvc repro`
     jobs = str(min(2, len(os.sched_getaffinity(0))))
     run = subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", jobs, "--", "--no-commit"],
                          cwd=root, env=_env(root), capture_output=True, text=True)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
-    assert f"training stages in {jobs} lane(s)" in run.stdout
+    assert f"{len(params['pipeline']['train'])} training and " in run.stdout
+    assert f"evaluation stages in {jobs} lane(s)" in run.stdout
+    assert (root / "runs" / "repro-logs" / "eval_eigen@dipe.log").is_file()  # an evaluation ran in a lane
     return root
 
 

@@ -10,8 +10,10 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from dipe.cli import main  # noqa: E402
+from dipe.config import ConfigError  # noqa: E402
 from dipe.io import atomic_write_json  # noqa: E402
 from dipe.report.cli import profile_note, training_notes, variant_labels  # noqa: E402
 
@@ -73,10 +75,14 @@ def test_variant_labels_and_profile_note():
 
 
 def test_training_notes_name_each_variants_own_settings_under_the_profile():
-    params = {"method": {"label": "DiPE"},
+    params = {"method": {"label": "DiPE"}, "profiles": {"mini": {}, "paper": {}},
               "variants": {"dipe": {}, "m2s": {"label": "Monodepth2-S",
                                                "train_by_profile": {"mini": {"learning_rate": 1e-3}}}}}
     assert training_notes(params, "paper") == {}
     assert training_notes(params, "mini") == {
         "m2s": "Monodepth2-S (`m2s`) trains under `mini` with learning_rate 0.001 "
                "(variants.m2s.train_by_profile)."}
+    # checked as the trainer's config checks them
+    params["variants"]["m2s"]["train_by_profile"]["mini"] = {"learning_rat": 1e-3}
+    with pytest.raises(ConfigError, match="variants.m2s.train_by_profile.mini.*learning_rat"):
+        training_notes(params, "mini")

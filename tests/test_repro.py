@@ -1,14 +1,18 @@
-"""``python -m dipe repro``'s lanes: how cores are shared, which stages run, that lanes really run
-side by side, and that a failure stops new stages. The whole command runs end to end in
+"""``python -m dipe repro``'s lanes: how cores are shared, which stages run and in which order, that
+lanes really run side by side, that a stage waits for the ones it depends on in DVC's graph, and
+that a failure stops new stages. The whole command runs end to end in
 ``tests/test_pipeline_e2e.py`` (two lanes on the smoke pipeline)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import threading
+import time
 
 import pytest
 
-from dipe.repro import default_jobs, lane_cores, run_lanes, train_stages
+from dipe.repro import default_jobs, dvc_upstream, lane_cores, lane_stages, run_lanes, stage_needs, train_stages
 
 
 def test_lane_cores_are_disjoint_contiguous_and_cover_every_core():
@@ -34,6 +38,69 @@ def test_train_stages_are_the_foreach_training_stages_in_order():
     listed = ["data_prep", "pretrain", "train@dipe", "train@baseline2", "eval_eigen@dipe",
               "ablations", "  train@dorn  ", ""]
     assert train_stages(listed) == ["train@dipe", "train@baseline2", "train@dorn"]
+
+
+def test_lane_stages_are_the_evaluations_then_the_trainings():
+    listed = ["data_prep", "pretrain", "train@dipe", "train@dorn", "eval_eigen@dipe", "eval_regions@dorn",
+              "eval_eigen@dorn", "ablations", "eval_notes", ""]
+    assert lane_stages(listed) == ["eval_eigen@dipe", "eval_regions@dorn", "eval_eigen@dorn",
+                                   "train@dipe", "train@dorn"]
+
+
+def test_stage_needs_follow_the_graph_through_stages_outside_the_set():
+    upstream = {"eval@a": {"train@a", "data"}, "train@a": {"pretrain"}, "pretrain": {"data"},
+                "report": {"eval@a"}, "eval@b": {"merge"}, "merge": {"train@a", "train@b"}, "train@b": set()}
+    needs = stage_needs(["eval@a", "eval@b", "train@a", "train@b"], upstream)
+    assert needs == {"eval@a": {"train@a"}, "eval@b": {"train@a", "train@b"}, "train@a": set(), "train@b": set()}
+    with pytest.raises(ValueError, match="'x' depends on itself"):
+        stage_needs(["x"], {"x": {"y"}, "y": {"x"}})
+
+
+def test_an_evaluation_waits_for_its_training_and_runs_beside_the_next_one():
+    events, lock = [], threading.Lock()
+    eval_a_started = threading.Event()
+
+    def run_stage(stage, cores):
+        with lock:
+            events.append(("start", stage))
+        if stage == "train@b":  # still running when eval@a starts, or this times out
+            assert eval_a_started.wait(timeout=10)
+        if stage == "eval@a":
+            eval_a_started.set()
+        time.sleep(0.01)
+        with lock:
+            events.append(("end", stage))
+        return 0
+
+    stages = ["eval@a", "eval@b", "train@a", "train@b"]
+    needs = {"eval@a": {"train@a"}, "eval@b": {"train@b"}}
+    result = run_lanes(stages, [[0], [1]], run_stage, needs=needs)
+    assert not result.failed and set(result.seconds) == set(stages)
+    at = {event: i for i, event in enumerate(events)}
+    for evaluation, (training,) in needs.items():
+        assert at[("start", evaluation)] > at[("end", training)]
+    assert at[("start", "eval@a")] < at[("end", "train@b")]  # side by side
+    assert len(events) == 8  # every stage once
+
+
+def test_stages_that_wait_for_each_other_are_refused_before_any_runs():
+    ran = []
+    with pytest.raises(ValueError, match="a, b wait for each other"):
+        run_lanes(["a", "b", "c"], [[0]], lambda stage, cores: ran.append(stage) or 0,
+                  needs={"a": {"b"}, "b": {"a"}})
+    assert ran == []
+
+
+def test_dvc_upstream_reads_the_stage_graph_of_a_repository(tmp_path):
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n"
+        "  make:\n    cmd: echo 1 > a.txt\n    outs: [a.txt]\n"
+        "  use:\n    foreach: [x, y]\n    do:\n      cmd: cat a.txt > '${item}.txt'\n"
+        "      deps: [a.txt]\n      outs: ['${item}.txt']\n"
+        "  join:\n    cmd: cat x.txt y.txt > z.txt\n    deps: [x.txt, y.txt]\n    outs: [z.txt]\n")
+    subprocess.run([sys.executable, "-m", "dvc", "init", "--no-scm", "-q"], cwd=tmp_path, check=True)
+    upstream = dvc_upstream(tmp_path)
+    assert upstream == {"make": set(), "use@x": {"make"}, "use@y": {"make"}, "join": {"use@x", "use@y"}}
 
 
 def test_two_lanes_run_side_by_side_and_every_stage_runs_once():

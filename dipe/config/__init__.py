@@ -49,6 +49,7 @@ from dipe.errors import DipeInputError
 
 __all__ = [
     "ConfigError",
+    "variant_train_by_profile",
     "DataConfig",
     "FolderDataConfig",
     "SyntheticConfig",
@@ -734,6 +735,13 @@ def _train_by_profile(block: Any, variant: str, profile: str, profiles: Mapping[
             raise ConfigError(f"{where}.{name}: expected a mapping of train settings")
         _build(TrainConfig, entry, f"{where}.{name}")
     return dict(block.get(profile) or {})
+
+
+def variant_train_by_profile(params: Mapping[str, Any], variant: str, profile: str) -> dict[str, Any]:
+    """The training settings ``variants.<variant>.train_by_profile.<profile>`` of ``params``
+    (params.yaml as loaded), checked as :func:`resolve` checks them; {} where there are none."""
+    block = ((params.get("variants") or {}).get(variant) or {}).get("train_by_profile")
+    return _train_by_profile(block, variant, profile, params.get("profiles") or {})
 
 
 def resolve(

@@ -96,7 +96,7 @@ class FrameDataset(Dataset):
     format, the synthetic world included)."""
 
     def __init__(self, source: FrameSource, options: DatasetOptions, cache_bytes: int = 0) -> None:
-        """``cache_bytes``: memory for frames read once and kept at network size
+        """``cache_bytes``: memory for frames read once and kept as their network-size pyramids
         (``dipe.data.frame_cache``; items are the same bytes with or without it; 0: off)."""
         if options.offsets[0] != 0:
             raise ValueError(f"FrameDataset: the first frame must be the target 0, got {options.offsets}")
@@ -119,39 +119,47 @@ class FrameDataset(Dataset):
                 f"(split line {self.source.line(index).where()})")
         return image
 
-    def _network_frame(self, path: Path, camera: Camera, index: int
-                       ) -> tuple[np.ndarray, tuple[int, int]]:
-        """(H,W,3) uint8 BGR resized to network size and the on-disk size (W0,H0): from the
-        cache, or read, checked, resized and offered to it."""
-        cached = self.cache.get(path)
+    def _frame_pyramid(self, path: Path, camera: Camera, index: int, flip: bool
+                       ) -> tuple[tuple[np.ndarray, ...], tuple[int, int]]:
+        """One frame's pyramid, per scale r (H/2^r,W/2^r,3) uint8 RGB (mirrored if ``flip``), and
+        its on-disk size (W0,H0): from the cache, or built and offered to it. Building it is
+        what an uncached item does to each of its frames: read, check, resize to network size,
+        BGR -> RGB, mirror, the pyramid; the cached mirror image of the frame, if any, saves the
+        read and the resize (mirroring commutes with both)."""
+        cached = self.cache.get((path, flip))
         if cached is not None:
             return cached
         opts = self.options
-        image = self._read(path, camera, index)
-        frame = resize_image(image, opts.height, opts.width, opts.resize)
-        size = (image.shape[1], image.shape[0])
-        self.cache.put(path, frame, size)
-        return frame, size
+        mirror = self.cache.peek((path, not flip))
+        if mirror is not None:
+            frame, size = mirror[0][0][:, ::-1], mirror[1]
+        else:
+            image = self._read(path, camera, index)
+            frame = cv2.cvtColor(resize_image(image, opts.height, opts.width, opts.resize), cv2.COLOR_BGR2RGB)
+            size = (image.shape[1], image.shape[0])
+            if flip:
+                frame = frame[:, ::-1]
+        levels = build_pyramid(np.ascontiguousarray(frame)[None], opts.num_scales, opts.resize)
+        pyramid = tuple(level[0] for level in levels)
+        self.cache.put((path, flip), pyramid, size)
+        return pyramid, size
 
-    def _frames(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
-                ) -> tuple[np.ndarray, tuple[int, int]]:
-        """(F,H,W,3) uint8 RGB at network size (flipped if ``flip``), and the on-disk size (W0,H0)."""
-        opts = self.options
-        stack = np.empty((len(paths), opts.height, opts.width, 3), np.uint8)
+    def _pyramid(self, paths: Sequence[Path], camera: Camera, index: int, flip: bool
+                 ) -> tuple[list[np.ndarray], tuple[int, int]]:
+        """The frames at ``paths`` as a pyramid, per scale r (F,H/2^r,W/2^r,3) uint8 RGB
+        (mirrored if ``flip``; every level resized from the one above, ``build_pyramid``), and
+        the on-disk size (W0,H0), the same for every frame."""
         size = None
-        for i, path in enumerate(paths):
-            frame, frame_size = self._network_frame(path, camera, index)
+        pyramids = []
+        for path in paths:
+            pyramid, frame_size = self._frame_pyramid(path, camera, index, flip)
             if size is None:
                 size = frame_size
             elif frame_size != size:
                 raise DataError(f"{path}: image is {frame_size[0]}x{frame_size[1]}, the target "
                                 f"frame of {self.source.line(index).where()} is {size[0]}x{size[1]}")
-            stack[i] = frame
-        flat = stack.reshape(-1, opts.width, 3)
-        cv2.cvtColor(flat, cv2.COLOR_BGR2RGB, dst=flat)  # on the small images
-        if flip:
-            stack = np.ascontiguousarray(stack[:, :, ::-1])
-        return stack, size
+            pyramids.append(pyramid)
+        return [np.stack([pyramid[r] for pyramid in pyramids]) for r in range(self.options.num_scales)], size
 
     def __getitem__(self, index: int) -> dict[str, Any]:
         opts, source = self.options, self.source
@@ -160,8 +168,8 @@ class FrameDataset(Dataset):
 
         camera = source.camera(index)
         paths = [source.frame_path(index, offset) for offset in opts.offsets]
-        images, size = self._frames(paths, camera, index, flip)
-        pyramid = build_pyramid(images, opts.num_scales, opts.resize)
+        pyramid, size = self._pyramid(paths, camera, index, flip)
+        images = pyramid[0]
 
         if opts.K_normalised is not None:
             K_norm = np.array(opts.K_normalised, np.float64)
@@ -185,9 +193,8 @@ class FrameDataset(Dataset):
 
         if opts.stereo:
             partner_camera = source.camera(index, partner=True)
-            partner, _ = self._frames([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
-            item["stereo_color"] = [_channels_first(level)[0]
-                                    for level in build_pyramid(partner, opts.num_scales, opts.resize)]
+            partner, _ = self._pyramid([source.frame_path(index, 0, partner=True)], partner_camera, index, flip)
+            item["stereo_color"] = [_channels_first(level)[0] for level in partner]
             T = np.eye(4, dtype=np.float32)
             baseline = camera.baseline if opts.stereo_baseline is None else \
                 float(np.copysign(opts.stereo_baseline, camera.baseline))

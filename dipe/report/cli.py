@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Mapping
 
-from dipe.config import list_variants, load_config, load_params, pipeline_replicates
+from dipe.config import list_variants, load_config, load_params, pipeline_replicates, variant_train_by_profile
 from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
 from dipe.report.paper import load_paper_numbers, unknown_variants
 from dipe.report.render import write_tables
@@ -47,8 +47,8 @@ def training_notes(params: Mapping[str, Any], profile: str) -> dict[str, str]:
     ``profile`` (``variants.<v>.train_by_profile.<profile>``), e.g. another rate in a short run."""
     labels = variant_labels(params)
     notes = {}
-    for name, block in (params.get("variants") or {}).items():
-        own = ((block or {}).get("train_by_profile") or {}).get(profile) or {}
+    for name in params.get("variants") or {}:
+        own = variant_train_by_profile(params, name, profile)
         if own:
             settings = ", ".join(f"{key} {value}" for key, value in own.items())
             notes[name] = (f"{labels[name]} (`{name}`) trains under `{profile}` with {settings} "
