@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import queue
 import subprocess
 import sys
 import threading
@@ -84,10 +83,6 @@ def lane_cores(cores: Sequence[int], jobs: int) -> list[list[int]]:
 def train_stages(stage_names: Sequence[str]) -> list[str]:
     """The ``train@<variant>`` stages among ``dvc stage list --name-only``'s lines, in order."""
     return [name.strip() for name in stage_names if name.strip().startswith("train@")]
-
-
-LANE_STAGE_PREFIXES = ("train@", "eval_")
-"""The per-variant stages the lanes run: trainings and their evaluations (``eval_<protocol>@<variant>``)."""
 
 
 def lane_stages(stage_names: Sequence[str]) -> list[str]:
@@ -151,7 +146,8 @@ def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
     ``needs`` (among ``stages``) has finished, successfully; a lane with nothing ready waits
     for a running stage to finish. After a failure no lane starts a new stage (those running
     finish), as ``dvc repro`` stops at its first failing stage."""
-    needs = {stage: set(needs.get(stage, ())) & set(stages) if needs else set() for stage in stages}
+    listed = set(stages)
+    needs = {stage: set((needs or {}).get(stage, ())) & listed for stage in stages}
     _check_order_exists(needs)
     pending = list(stages)
     finished: set[str] = set()
