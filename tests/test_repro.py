@@ -91,6 +91,7 @@ def test_stages_that_wait_for_each_other_are_refused_before_any_runs():
     assert ran == []
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # DVC's own, from its graph code
 def test_dvc_upstream_reads_the_stage_graph_of_a_repository(tmp_path):
     (tmp_path / "dvc.yaml").write_text(
         "stages:\n"
