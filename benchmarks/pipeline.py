@@ -12,6 +12,10 @@
   (about 2 when ``python -m dipe repro`` kept two lanes busy, 1 for ``dvc repro``; stage
   overheads between runs lower it).
 
+- the stages ``python -m dipe repro`` ran in its lanes (trainings and evaluations):
+  ``runs/repro-logs/lanes.json`` (start and seconds per stage, written when the lanes finish);
+  ``evaluation_seconds``: the evaluations' seconds among them.
+
 A stage whose notebook is missing is listed with ``duration`` null (not run yet here).
 ``span_seconds``: from the earliest start to the latest end among the notebooks.
 """
@@ -77,6 +81,18 @@ def training_span(runs: list[dict[str, Any]]) -> float | None:
     return max(r["written"] for r in timed) - min(r["written"] - r["seconds"] for r in timed)
 
 
+def lane_stages(record: Path) -> list[dict[str, Any]]:
+    """The stages of the last ``python -m dipe repro``'s lanes (``runs/repro-logs/lanes.json``),
+    in the order they started; [] where there is no such file (the lanes have not run here)."""
+    if not record.is_file():
+        return []
+    try:
+        data = json.loads(record.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{record}: not JSON ({err})") from None
+    return [{"stage": stage, **entry} for stage, entry in data.items()]
+
+
 def collect(root: Path, runs: Path) -> dict[str, Any]:
     """The timings of the repository at ``root`` (its dvc.yaml and results/notebooks) and ``runs``."""
     stages = []
@@ -93,7 +109,10 @@ def collect(root: Path, runs: Path) -> dict[str, Any]:
     trained = training_runs(runs)
     training_seconds = sum(r["seconds"] or 0.0 for r in trained)
     training = training_span(trained)
-    return {"stages": stages, "span_seconds": span,
+    lanes = lane_stages(root / "runs" / "repro-logs" / "lanes.json")
+    evaluations = [s for s in lanes if s["stage"].startswith("eval_") and s.get("seconds") is not None]
+    return {"stages": stages, "span_seconds": span, "lane_stages": lanes,
+            "evaluations": len(evaluations), "evaluation_seconds": sum(s["seconds"] for s in evaluations),
             "notebook_seconds": sum(s["duration"] or 0.0 for s in stages),
             "training_runs": trained, "training_seconds": training_seconds,
             "training_span_seconds": training,
@@ -126,4 +145,7 @@ def report(result: dict) -> str:
         lines.append(table([[r["variant"], f"{r['seconds'] or 0:.0f}", r["steps"],
                              f"{r['samples_per_second'] or float('nan'):.1f}"] for r in runs],
                            ["variant", "seconds", "steps", "samples/s"]))
+    if result.get("evaluations"):
+        lines.append(f"{result['evaluations']} evaluation stages in the lanes of the last `dipe repro`: "
+                     f"{result['evaluation_seconds']:.0f} s in all (runs/repro-logs/lanes.json)")
     return "\n".join(lines)

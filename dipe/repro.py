@@ -19,7 +19,8 @@ apiece, 9.4 together (README, "Performance"). So on a machine with cores to spar
 It is the pipeline ``dvc repro`` runs, with the same stages, commands and ``dvc.lock``; a stage
 whose inputs did not change is skipped, as ``dvc repro`` would. The numbers do not depend on the
 number of lanes where ``train.cpu_threads`` fixes each training's thread count (``mini``: 1).
-Each lane stage's output goes to ``runs/repro-logs/<stage>.log``.
+Each lane stage's output goes to ``runs/repro-logs/<stage>.log``, when each started and how long it
+ran to ``runs/repro-logs/lanes.json``.
 """
 
 from __future__ import annotations
@@ -131,10 +132,19 @@ def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
 
 @dataclass
 class LaneResult:
-    """What the lanes did: ``seconds`` per stage run, the ``failed`` stages (with their logs)."""
+    """What the lanes did: ``seconds`` per stage run, when each ``started`` (seconds since the
+    epoch), the ``failed`` stages (with their logs)."""
 
     seconds: dict[str, float] = field(default_factory=dict)
+    started: dict[str, float] = field(default_factory=dict)
     failed: dict[str, Path] = field(default_factory=dict)
+
+    def record(self) -> dict[str, dict[str, object]]:
+        """stage -> {"start": epoch seconds, "seconds", "ok"}, in the order the stages started
+        (what ``runs/repro-logs/lanes.json`` holds; ``python -m benchmarks pipeline`` reads it)."""
+        order = sorted(self.started, key=self.started.get)
+        return {stage: {"start": self.started[stage], "seconds": self.seconds.get(stage),
+                        "ok": stage not in self.failed} for stage in order}
 
 
 def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
@@ -169,6 +179,8 @@ def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
                 stage = take()
             if stage is None:
                 return
+            with ready_or_done:
+                result.started[stage] = time.time()
             start, code = time.perf_counter(), -1
             try:
                 code = run_stage(stage, cores)
@@ -235,6 +247,8 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 def main(args: argparse.Namespace) -> int:
     import torch
+
+    from dipe.io import atomic_write_json
     from tqdm import tqdm
 
     from dipe.config import load_config
@@ -270,6 +284,7 @@ def main(args: argparse.Namespace) -> int:
 
     lanes = run_lanes(stages, shares, _stage_runner(options, pin=jobs > 1), on_done, needs=needs)
     bar.close()
+    atomic_write_json(LOG_DIR / "lanes.json", lanes.record())
     if lanes.failed:
         for stage, log in lanes.failed.items():
             print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)

@@ -117,6 +117,15 @@ def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
     assert result["training_seconds"] == pytest.approx(180.5)
     assert result["training_span_seconds"] == pytest.approx(100.5)  # 1000 to 1100.5
     assert result["training_concurrency"] == pytest.approx(180.5 / 100.5)
+    assert result["lane_stages"] == [] and result["evaluations"] == 0  # no lanes ran here
+    (tmp_path / "runs" / "repro-logs").mkdir()
+    (tmp_path / "runs" / "repro-logs" / "lanes.json").write_text(json.dumps(
+        {"train@dipe": {"start": 1000.0, "seconds": 100.0, "ok": True},
+         "eval_eigen@dipe": {"start": 1100.0, "seconds": 20.0, "ok": True},
+         "eval_regions@dipe": {"start": 1100.5, "seconds": 22.5, "ok": True}}))
+    result = pipeline.collect(tmp_path, runs)
+    assert [s["stage"] for s in result["lane_stages"]] == ["train@dipe", "eval_eigen@dipe", "eval_regions@dipe"]
+    assert result["evaluations"] == 2 and result["evaluation_seconds"] == pytest.approx(42.5)
 
 
 def test_pipeline_names_a_notebook_without_papermill_metadata(tmp_path):

@@ -88,6 +88,10 @@ def smoke_repo(tmp_path_factory) -> Path:
     assert f"{len(params['pipeline']['train'])} training and " in run.stdout
     assert f"evaluation stages in {jobs} lane(s)" in run.stdout
     assert (root / "runs" / "repro-logs" / "eval_eigen@dipe.log").is_file()  # an evaluation ran in a lane
+    lanes = json.loads((root / "runs" / "repro-logs" / "lanes.json").read_text())
+    assert "eval_eigen@dipe" in lanes and "train@dipe" in lanes
+    training = lanes["train@dipe"]
+    assert lanes["eval_eigen@dipe"]["start"] >= training["start"] + training["seconds"] - 0.01  # after it
     return root
 
 

@@ -123,6 +123,10 @@ def test_two_lanes_run_side_by_side_and_every_stage_runs_once():
     assert {c for s, c in calls if s in ("a", "b")} == {(0,), (1,)}  # one lane each
     assert sorted(done) == [(s, 0) for s in "abcde"]
     assert not result.failed and set(result.seconds) == set("abcde")
+    record = result.record()  # what runs/repro-logs/lanes.json holds
+    starts = [entry["start"] for entry in record.values()]
+    assert set(record) == set("abcde") and starts == sorted(starts)
+    assert all(entry["ok"] and entry["seconds"] == result.seconds[stage] for stage, entry in record.items())
 
 
 def test_a_failing_stage_stops_new_stages_and_is_reported():
@@ -135,6 +139,7 @@ def test_a_failing_stage_stops_new_stages_and_is_reported():
     result = run_lanes(["a", "b", "c", "d"], [[0]], run_stage)
     assert ran == ["a", "b"]
     assert list(result.failed) == ["b"] and result.failed["b"].name == "b.log"
+    assert {stage: entry["ok"] for stage, entry in result.record().items()} == {"a": True, "b": False}
 
 
 def test_more_lanes_than_cores_is_a_one_line_error(capsys):
