@@ -31,6 +31,7 @@ from typing import Any
 import yaml
 
 from benchmarks.common import REPO, Settings, table
+from dipe.repro import LANES_RECORD
 
 NAME = "pipeline"
 NOTEBOOK = re.compile(r"results/notebooks/[\w.-]+\.ipynb")
@@ -81,7 +82,7 @@ def training_span(runs: list[dict[str, Any]]) -> float | None:
     return max(r["written"] for r in timed) - min(r["written"] - r["seconds"] for r in timed)
 
 
-def lane_stages(record: Path) -> list[dict[str, Any]]:
+def read_lane_record(record: Path) -> list[dict[str, Any]]:
     """The stages of the last ``python -m dipe repro``'s lanes (``runs/repro-logs/lanes.json``),
     in the order they started; [] where there is no such file (the lanes have not run here)."""
     if not record.is_file():
@@ -109,7 +110,7 @@ def collect(root: Path, runs: Path) -> dict[str, Any]:
     trained = training_runs(runs)
     training_seconds = sum(r["seconds"] or 0.0 for r in trained)
     training = training_span(trained)
-    lanes = lane_stages(root / "runs" / "repro-logs" / "lanes.json")
+    lanes = read_lane_record(root / LANES_RECORD)
     evaluations = [s for s in lanes if s["stage"].startswith("eval_") and s.get("seconds") is not None]
     return {"stages": stages, "span_seconds": span, "lane_stages": lanes,
             "evaluations": len(evaluations), "evaluation_seconds": sum(s["seconds"] for s in evaluations),
@@ -147,5 +148,5 @@ def report(result: dict) -> str:
                            ["variant", "seconds", "steps", "samples/s"]))
     if result.get("evaluations"):
         lines.append(f"{result['evaluations']} evaluation stages in the lanes of the last `dipe repro`: "
-                     f"{result['evaluation_seconds']:.0f} s in all (runs/repro-logs/lanes.json)")
+                     f"{result['evaluation_seconds']:.0f} s in all ({LANES_RECORD})")
     return "\n".join(lines)

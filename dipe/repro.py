@@ -39,6 +39,8 @@ __all__ = ["lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_n
            "LaneResult"]
 
 LOG_DIR = Path("runs") / "repro-logs"
+LANES_RECORD = LOG_DIR / "lanes.json"
+"""Each lane stage's start and seconds (:meth:`LaneResult.record`), written when the lanes finish."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -284,7 +286,7 @@ def main(args: argparse.Namespace) -> int:
 
     lanes = run_lanes(stages, shares, _stage_runner(options, pin=jobs > 1), on_done, needs=needs)
     bar.close()
-    atomic_write_json(LOG_DIR / "lanes.json", lanes.record())
+    atomic_write_json(LANES_RECORD, lanes.record())
     if lanes.failed:
         for stage, log in lanes.failed.items():
             print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)
