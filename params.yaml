@@ -70,8 +70,8 @@ profiles:
       # one seed in three (3e-4, 3 epochs x 24 steps: 0.33 / 0.60 / 0.29); 2e-4 is the rate whose
       # seeds agreed (0.308 / 0.308 / 0.298 there; results/probes/, notebook 03, "How mini learns")
       learning_rate: 2.0e-4
-      # one thread per training, so that `./run.sh repro` runs two trainings at once on 2 cores
-      # (1.3x the throughput of one training on both) with the numbers `dvc repro` gives
+      # one thread per training and per evaluation, so that `./run.sh repro` runs two at once on
+      # 2 cores (1.3x the throughput of one training on both) with the numbers `dvc repro` gives
       cpu_threads: 1
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet

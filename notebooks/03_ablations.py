@@ -103,7 +103,8 @@ else:
 # `python -m dipe pretrain --set pretrain.head=decoder` writes); `b4x144` 6 epochs of 24 steps of
 # batch 4 (lr x 0.2 after step 96; the recipe since, on the loop form of Adam that the trainer used
 # before it took the fused one), `b4x120` 6 epochs of 20 (after step 80); `m2s_lrX` Monodepth2-S
-# (stereo) at lr X on the recipe (fused Adam). Items 1-13 measured the
+# (stereo) at lr X on the recipe (fused Adam); `b4x288` / `b4x576` the recipe trained 12 / 24
+# epochs of 24 steps (lr x 0.2 after two thirds: steps 192 / 384). Items 1-13 measured the
 # earlier recipe, 72 steps of batch 8 (6 epochs of 12, lr x 0.2 after step 48). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
@@ -229,13 +230,14 @@ else:
 #    against 7,771 s (1.13x). Fewer steps do not help: 120 of batch 4 (`b4x120_*`, the drop
 #    after step 80) end at 0.304 / 0.385. `mini` now trains 144 steps of batch 4, and with it
 #    (and the fused Adam, whose different rounding alone moves a run) the pipeline's DiPE seeds
-#    end at 0.295 / 0.301 / 0.290 on validation, but at 0.275 / 0.348 / 0.270 on the Eigen test
-#    split (mean 0.298, std 0.044; the 72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047):
+#    ended, in the run of `fb27643` (Intel Xeon; item 17), at 0.295 / 0.301 / 0.290 on
+#    validation, but at 0.275 / 0.348 / 0.270 on the Eigen test split (mean 0.298, std 0.044; the
+#    72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047):
 #    the mean improves, the seed spread on the test split does not. DiPE w/o Ol. m. 0.335 /
 #    0.276 / 0.264 (0.292 ± 0.038), Baseline II 0.314 / 0.327 / 0.258 (0.300 ± 0.037). The
-#    pipeline's curves are the "Validation curves" above; the depth bands of these runs are the
-#    first table below (`depth_bands_committed`), those of the 72-step runs the second
-#    (`depth_bands_72x8`).
+#    pipeline's curves are the "Validation curves" above (this commit's run); the depth bands of
+#    this commit's run are the first table below (`depth_bands_committed`), those of the 72-step
+#    runs the second (`depth_bands_72x8`).
 # 15. **The stereo row needs a larger rate** (last panel, `m2s_*`): Monodepth2-S at the recipe's
 #    2e-4 ended where it started (validation abs rel 0.900 at step 0, 0.875 at step 144;
 #    `m2s_lr2e-4_s0`, the pipeline's run before this change). Stereo's known baseline fixes the
@@ -251,9 +253,33 @@ else:
 #    the end with 1e-3. `mini` trains it at 1e-3, whose last 24 steps are the flatter (-5.6 % /
 #    -1.4 % against -7.9 % / -9.9 %), set as `variants.monodepth2_s.train_by_profile.mini` in
 #    params.yaml (the paper profile keeps 1e-4); Tables I and IV say so in their notes. The
-#    pipeline's run of it repeats the probe to the last digit (0.2342 at step 144) and ends at
-#    0.250 on the Eigen test split (0.872 before), background 0.177 and dynamic objects 0.524, the
-#    lowest of every row in both (Table IV).
+#    pipeline's run of it in `fb27643` repeated the probe to the last digit (0.2342 at step 144)
+#    and ended at 0.250 on the Eigen test split (0.872 before), background 0.177 and dynamic
+#    objects 0.524, the lowest of every row in both (Table IV); this commit's run, on another CPU
+#    (item 17), ends at 0.216 on validation and 0.230 on the test split, still the lowest in both.
+# 16. **Two or four times the steps do not reach the targets** (last panel, `b4x288_s0`,
+#    `b4x576_s0`; DiPE, seed 0, the recipe with 12 or 24 epochs of 24 steps). On validation the
+#    curve falls to 0.240 by step 192 and then stays between 0.23 and 0.30 (288 steps: 0.252 at
+#    the end, its best 0.231 at step 216; 576: 0.237, with a swing to 0.297 at step 264). On the
+#    Eigen test split DiPE ends at 0.275 / 0.266 / 0.250 after 144 / 288 / 576 steps, its static
+#    background at 0.212 / 0.186 / 0.191, its dynamic objects at 0.603 / 0.697 / 0.575
+#    (`results/probes/training_length_eval.json`): four times the pipeline's training time buys
+#    0.025 of Eigen abs rel, and the background stops improving after twice. The issue's targets
+#    (0.20 and 0.15) are not a matter of steps on this world: the Eigen figure is, roughly, the
+#    pixel-weighted mix of the background's error and the dynamic objects' (the world's test
+#    split has 20.8 % dynamic pixels, KITTI's Eigen split 3.7 %): 0.79 x 0.212 + 0.21 x 0.603 =
+#    0.29 for `fb27643`'s run, whose background alone is above 0.20. (The probes ran in the session
+#    before this commit's run, not on its AMD EPYC: their step-0 validation is 0.4949, this run's
+#    0.4951; the 144-step figures are `fb27643`'s run.)
+# 17. **The same code on another CPU is another run** (the table after the depth bands below): the
+#    checkout of this commit's run was new, so `dvc repro` regenerated the world (byte-identical
+#    to `fb27643`'s: every data-prep output hash in `dvc.lock` unchanged), the pretraining and all
+#    31 trainings, on an AMD EPYC where `fb27643`'s ran on an Intel Xeon. Nothing else changed
+#    (evaluations now take the training's one thread, as the lanes' already did), yet the monocular
+#    rows moved by 0.025 of Eigen abs rel on average, by up to 0.084, and DiPE's seeds went from
+#    0.275 / 0.348 / 0.270 to 0.295 / 0.298 / 0.260. The two CPUs' kernels round differently, and
+#    at this training length the training amplifies that as it amplifies a change of seed: the
+#    orderings of rows a few hundredths apart are not findings about the method.
 
 # %%
 from IPython.display import Markdown
@@ -296,6 +322,8 @@ panels = {
         "r_b4x144_s0", "r_b4x144_s1", "r_b4x144_s2", "r_b4x144_b2w_s0", "r_b4x120_s0", "r_b4x120_s1"],
     "Monodepth2-S (stereo): lr 2e-4, 6e-4, 1e-3; seeds 0 / 1": [
         "r_m2s_lr2e-4_s0", "r_m2s_lr6e-4_s0", "r_m2s_lr6e-4_s1", "r_m2s_lr1e-3_s0", "r_m2s_lr1e-3_s1"],
+    "DiPE, the recipe trained 144 / 288 / 576 steps (b4x144 / 288 / 576)": [
+        "r_b4x144_s0", "r_b4x288_s0", "r_b4x576_s0"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
@@ -317,6 +345,21 @@ from dipe.report.probes import depth_bands_markdown
 for name in ("depth_bands_committed.json", "depth_bands_72x8.json", "depth_bands_decpt.json"):
     bands = json.loads((probe_dir / name).read_text())
     display(Markdown(f"**{bands['what']}**\n\n" + depth_bands_markdown(bands)))
+
+# %% [markdown]
+# The same code and settings on another CPU (item 17): this run's headline figures beside those of
+# the pipeline run committed at `fb27643`, on an Intel Xeon (`results/probes/pipeline_run_fb27643.json`,
+# `tools/snapshot_run_metrics.py`). Only float rounding differs between the two.
+
+# %%
+from dipe.report.probes import run_comparison_markdown
+
+earlier = json.loads((probe_dir / "pipeline_run_fb27643.json").read_text())
+if earlier["profile"] == stage.profile:
+    display(Markdown(f"**This run against {earlier['what']}**\n\n"
+                     + run_comparison_markdown(earlier, stage.metrics_root)))
+else:
+    print(f"the earlier run is of profile {earlier['profile']}, this one of {stage.profile}: nothing to compare")
 
 # %% [markdown]
 # The recipe these measurements chose, as the `mini` profile resolves it:

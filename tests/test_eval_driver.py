@@ -204,3 +204,34 @@ def test_cli_writes_each_protocol_and_selects_the_checkpoint(world, out, capsys)
             "--set", "evaluate.checkpoint=best"]
     assert main(argv) == 2
     assert "best.pt" in capsys.readouterr().err
+
+
+def test_cli_evaluates_with_the_trainings_thread_count(world, out, monkeypatch):
+    """``train.cpu_threads`` fixes the evaluation's intra-op threads too (the numbers then do not
+    depend on the cores a stage may use); unset, the process's own count stays."""
+    import dipe.evaluate.run as run_module
+    from dipe.cli import main
+
+    cfg = _cfg("baseline2", world, out)
+    _checkpoint(cfg, epoch=1, kind="last")
+    seen = []
+    real_evaluate = run_module.evaluate
+
+    def spy(*args, **kwargs):
+        seen.append(torch.get_num_threads())
+        return real_evaluate(*args, **kwargs)
+
+    monkeypatch.setattr(run_module, "evaluate", spy)
+    sets = [f"data.root={world}", f"paths.runs={out / 'runs'}", f"paths.results={out / 'results'}",
+            *TINY_NET, "evaluate.bootstrap_samples=10"]
+    argv = ["evaluate", "--params", str(PARAMS), "--profile", "smoke", "--variant", "baseline2",
+            "--protocol", "eigen", "--quiet", *[x for s in sets for x in ("--set", s)]]
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        assert main([*argv, "--set", "train.cpu_threads=1"]) == 0
+        torch.set_num_threads(2)
+        assert main([*argv, "--set", "train.cpu_threads=null"]) == 0
+    finally:
+        torch.set_num_threads(before)
+    assert seen == [1, 2]

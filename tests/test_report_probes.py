@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from dipe.report.probes import (depth_bands_markdown, load_probe, load_probes, probes_figure,
-                                probes_markdown)
+from dipe.report.probes import (depth_bands_markdown, headline_metrics, load_probe, load_probes,
+                                probes_figure, probes_markdown, run_comparison_markdown)
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -98,3 +98,44 @@ def test_the_depth_band_probes_the_notebook_shows_add_up():
     for run in json.loads((REPO / "results" / "probes" / "depth_bands_committed.json").read_text())["runs"]:
         metrics = json.loads((REPO / "results" / "metrics" / "eigen" / f"{run['variant']}.json").read_text())
         assert run["abs_rel"] == pytest.approx(metrics["metrics"]["abs_rel"], abs=1e-6), run["variant"]
+
+
+def _metrics(abs_rel: float, a1: float = 0.5) -> dict:
+    return {"metrics": {"abs_rel": abs_rel, "a1": a1, "rmse": 9.0}}
+
+
+def _regions(background: float, dynamic: float) -> dict:
+    return {"regions": {"background": _metrics(background), "dynamic": _metrics(dynamic),
+                        "similar": _metrics(0.9)}}
+
+
+def test_a_run_compares_with_an_earlier_runs_snapshot_variant_by_variant(tmp_path):
+    root = tmp_path / "metrics"  # <results>/metrics/<protocol>/<variant>.json
+    (root / "eigen").mkdir(parents=True)
+    (root / "regions").mkdir()
+    (root / "eigen" / "a.json").write_text(json.dumps(_metrics(0.30, 0.6)))
+    (root / "regions" / "a.json").write_text(json.dumps(_regions(0.21, 0.70)))
+    (root / "eigen" / "b.json").write_text(json.dumps(_metrics(0.25)))
+    assert headline_metrics(_metrics(0.30, 0.6), _regions(0.21, 0.70)) == {
+        "eigen_abs_rel": 0.30, "eigen_a1": 0.6, "background_abs_rel": 0.21, "dynamic_abs_rel": 0.70}
+    earlier = {"commit": "0123456789abcdef", "machine": "another CPU", "rows": [
+        {"variant": "a", **headline_metrics(_metrics(0.26), _regions(0.20, 0.60))},
+        {"variant": "b", **headline_metrics(_metrics(0.27))},
+        {"variant": "gone", **headline_metrics(_metrics(0.5))}]}  # not in this run: left out
+    table = run_comparison_markdown(earlier, tmp_path)
+    assert "| variant | Eigen abs rel: this run | 0123456 | difference |" in table
+    assert "| `a` | 0.300 | 0.260 | +0.040 | 0.210 / 0.200 | 0.700 / 0.600 |" in table
+    assert "| `b` | 0.250 | 0.270 | -0.020 | - | - |" in table
+    assert "gone" not in table
+    # mean of |+0.04| and |-0.02|; the largest is a's
+    assert "Over 2 variants the Eigen abs rel moved by 0.030 on average (absolute), at most by +0.040 (`a`)." in table
+    with pytest.raises(ValueError, match="no Eigen metrics for any variant of 0123456"):
+        run_comparison_markdown({**earlier, "rows": earlier["rows"][2:]}, tmp_path)
+
+
+def test_the_earlier_run_the_notebook_compares_with_is_committed():
+    earlier = json.loads((REPO / "results" / "probes" / "pipeline_run_fb27643.json").read_text())
+    assert earlier["commit"].startswith("fb27643") and "Intel Xeon" in earlier["machine"]
+    rows = {row["variant"]: row for row in earlier["rows"]}
+    assert rows["dipe"]["eigen_abs_rel"] == pytest.approx(0.275, abs=5e-4)  # README's figure for it
+    assert set(rows["dipe"]) == {"variant", "eigen_abs_rel", "eigen_a1", "background_abs_rel", "dynamic_abs_rel"}

@@ -132,6 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--runs", help="paths.runs (default: params.yaml's)")
     parser.add_argument("--profile", help="default: params.yaml's")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
+    parser.add_argument("--what", default="", help="what the runs are, kept in the JSON ('what')")
     args = parser.parse_args(argv)
     results = []
     for variant in args.variant:
@@ -140,8 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out:
         from dipe.io import atomic_write_json
 
-        atomic_write_json(args.out, {"source": "tools/probe_depth_bands.py", "bands_m": list(BANDS_M),
-                                     "runs": results})
+        atomic_write_json(args.out, {"source": "tools/probe_depth_bands.py", "what": args.what,
+                                     "bands_m": list(BANDS_M), "runs": results})
     return 0
 
 

@@ -4,6 +4,12 @@ Evaluates a trained variant (its ``best``/``last`` checkpoint per ``evaluate.che
 writes ``results/metrics/<protocol>/<variant>.json``. Several protocols may be named; the
 checkpoint is loaded once. Evaluation settings live in params.yaml (``evaluate:``); change them
 with ``--set evaluate.flip_post_process=true`` and the like.
+
+On the CPU it runs with the training's intra-op thread count (``train.cpu_threads``, where the
+profile fixes one; ``mini``: 1), so that its numbers do not depend on how many cores the process
+may use: a float sum's order follows the thread count, and ``python -m dipe repro`` pins each
+stage to its lane's cores while a plain ``dvc repro`` gives it the machine's (before, the odometry
+metrics moved in the eighth digit between the two).
 """
 
 from __future__ import annotations
@@ -38,11 +44,15 @@ def _headline(result: dict) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
+    import torch
+
     from dipe.config import load_config
     from dipe.evaluate.predict import load_variant
     from dipe.evaluate.run import evaluate
 
     cfg = load_config(args.variant, args.profile, args.overrides, args.params)
+    if cfg.train.cpu_threads:  # the process is this command's: no need to restore it
+        torch.set_num_threads(cfg.train.cpu_threads)
     loaded = load_variant(cfg)
     for protocol in dict.fromkeys(args.protocol):
         result = evaluate(cfg, protocol, write=True, progress=not args.quiet, loaded=loaded)

@@ -13,7 +13,10 @@ from typing import Sequence
 
 from matplotlib.figure import Figure
 
-__all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown", "depth_bands_markdown"]
+from dipe.report.results import metrics_path
+
+__all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown", "depth_bands_markdown",
+           "headline_metrics", "run_comparison_markdown"]
 
 
 @dataclass(frozen=True)
@@ -115,4 +118,49 @@ def depth_bands_markdown(results: dict) -> str:
         lines.append(f"| `{run['variant']}` {run.get('label', '')} | {run['abs_rel']:.3f} | "
                      + " | ".join(cells)
                      + f" | {run['raw_depth_median_bottom_tenth']:.3g} / {run['raw_depth_median']:.3g} |")
+    return "\n".join(lines)
+
+
+def headline_metrics(eigen: dict, regions: dict | None = None) -> dict[str, float]:
+    """A variant's headline figures from its metrics JSONs (``results/metrics/eigen/<v>.json``
+    and, where it has one, ``results/metrics/regions/<v>.json``): ``eigen_abs_rel``,
+    ``eigen_a1`` and ``background_abs_rel`` / ``dynamic_abs_rel``."""
+    row = {"eigen_abs_rel": float(eigen["metrics"]["abs_rel"]), "eigen_a1": float(eigen["metrics"]["a1"])}
+    if regions is not None:
+        for region in ("background", "dynamic"):
+            row[f"{region}_abs_rel"] = float(regions["regions"][region]["metrics"]["abs_rel"])
+    return row
+
+
+def run_comparison_markdown(earlier: dict, results_dir: str | Path) -> str:
+    """This run's headline figures (read from ``<results_dir>/metrics/``) beside
+    an earlier run's (``tools/snapshot_run_metrics.py``'s JSON: ``commit``, ``machine``, ``rows``)
+    for every variant both have: Eigen abs rel (this, earlier, this - earlier) and the regions'
+    background and dynamic abs rel; a last line with the mean and the largest absolute Eigen
+    difference."""
+    lines = [f"| variant | Eigen abs rel: this run | {earlier['commit'][:7]} | difference "
+             "| background: this / earlier | dynamic: this / earlier |",
+             "|---|---|---|---|---|---|"]
+    differences: dict[str, float] = {}
+    for old in earlier["rows"]:
+        variant = old["variant"]
+        eigen_path = metrics_path(results_dir, "eigen", variant)
+        if not eigen_path.is_file():
+            continue
+        regions_path = metrics_path(results_dir, "regions", variant)
+        regions = json.loads(regions_path.read_text()) if regions_path.is_file() else None
+        new = headline_metrics(json.loads(eigen_path.read_text()), regions)
+        differences[variant] = new["eigen_abs_rel"] - old["eigen_abs_rel"]
+        cells = []
+        for region in ("background", "dynamic"):
+            key = f"{region}_abs_rel"
+            cells.append(f"{new[key]:.3f} / {old[key]:.3f}" if key in new and key in old else "-")
+        lines.append(f"| `{variant}` | {new['eigen_abs_rel']:.3f} | {old['eigen_abs_rel']:.3f} "
+                     f"| {differences[variant]:+.3f} | " + " | ".join(cells) + " |")
+    if not differences:
+        raise ValueError(f"{Path(results_dir) / 'metrics'}: no Eigen metrics for any variant of {earlier['commit'][:7]}")
+    worst = max(differences, key=lambda v: abs(differences[v]))
+    mean = sum(abs(d) for d in differences.values()) / len(differences)
+    lines.append(f"\nOver {len(differences)} variants the Eigen abs rel moved by {mean:.3f} on average "
+                 f"(absolute), at most by {differences[worst]:+.3f} (`{worst}`).")
     return "\n".join(lines)
