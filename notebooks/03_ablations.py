@@ -275,7 +275,7 @@ else:
 #    checkout of this commit's run was new, so `dvc repro` regenerated the world (byte-identical
 #    to `fb27643`'s: every data-prep output hash in `dvc.lock` unchanged), the pretraining and all
 #    31 trainings, on an AMD EPYC where `fb27643`'s ran on an Intel Xeon. Nothing else changed
-#    (evaluations now take the training's one thread, as the lanes' already did), yet the monocular
+#    (evaluations now take the training's one thread, as the lanes' already did), yet the 21 Eigen
 #    rows moved by 0.025 of Eigen abs rel on average, by up to 0.084, and DiPE's seeds went from
 #    0.275 / 0.348 / 0.270 to 0.295 / 0.298 / 0.260. The two CPUs' kernels round differently, and
 #    at this training length the training amplifies that as it amplifies a change of seed: the
@@ -359,7 +359,8 @@ if earlier["profile"] == stage.profile:
     display(Markdown(f"**This run against {earlier['what']}**\n\n"
                      + run_comparison_markdown(earlier, stage.metrics_root)))
 else:
-    print(f"the earlier run is of profile {earlier['profile']}, this one of {stage.profile}: nothing to compare")
+    print(f"the earlier run is of profile {earlier['profile']}, this one of {stage.profile}: "
+          "nothing to compare")
 
 # %% [markdown]
 # The recipe these measurements chose, as the `mini` profile resolves it:

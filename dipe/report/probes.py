@@ -158,7 +158,8 @@ def run_comparison_markdown(earlier: dict, results_dir: str | Path) -> str:
         lines.append(f"| `{variant}` | {new['eigen_abs_rel']:.3f} | {old['eigen_abs_rel']:.3f} "
                      f"| {differences[variant]:+.3f} | " + " | ".join(cells) + " |")
     if not differences:
-        raise ValueError(f"{Path(results_dir) / 'metrics'}: no Eigen metrics for any variant of {earlier['commit'][:7]}")
+        raise ValueError(f"{Path(results_dir) / 'metrics'}: no Eigen metrics for any variant "
+                         f"of {earlier['commit'][:7]}")
     worst = max(differences, key=lambda v: abs(differences[v]))
     mean = sum(abs(d) for d in differences.values()) / len(differences)
     lines.append(f"\nOver {len(differences)} variants the Eigen abs rel moved by {mean:.3f} on average "
