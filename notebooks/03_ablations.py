@@ -104,7 +104,8 @@ else:
 # batch 4 (lr x 0.2 after step 96; the recipe since, on the loop form of Adam that the trainer used
 # before it took the fused one), `b4x120` 6 epochs of 20 (after step 80); `m2s_lrX` Monodepth2-S
 # (stereo) at lr X on the recipe (fused Adam); `b4x288` / `b4x576` the recipe trained 12 / 24
-# epochs of 24 steps (lr x 0.2 after two thirds: steps 192 / 384). Items 1-13 measured the
+# epochs of 24 steps (lr x 0.2 after two thirds: steps 192 / 384); `cs_nool` Cityscapes DiPE w/o
+# outlier masking (`cs_nool_s0`: the pipeline's own run). Items 1-13 measured the
 # earlier recipe, 72 steps of batch 8 (6 epochs of 12, lr x 0.2 after step 48). What they found:
 #
 # 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
@@ -280,6 +281,13 @@ else:
 #    0.275 / 0.348 / 0.270 to 0.295 / 0.298 / 0.260. The two CPUs' kernels round differently, and
 #    at this training length the training amplifies that as it amplifies a change of seed: the
 #    orderings of rows a few hundredths apart are not findings about the method.
+# 18. **Cityscapes DiPE w/o outlier masking fails on seed 0 only** (last panel, `cs_nool_s*`): the
+#    pipeline's run (seed 0) reaches 0.449 on validation at step 48, swings to 0.667 and ends at
+#    0.548, hardly below its start (0.565; Table VI background 0.683, the worst row, and 0.786 in
+#    `fb27643`'s run). The same row with seeds 1 and 2 (`tools/probe_trainer.py --variant
+#    cs_dipe_no_outlier --set train.seed=S`, on this commit's machine) ends at 0.414 and 0.403 (best
+#    0.371 and 0.403), where the other Cityscapes rows end at 0.318-0.411: a seed's swing, like
+#    the KITTI rows' in items 4 and 13, not a row that cannot learn at this recipe.
 
 # %%
 from IPython.display import Markdown
@@ -324,6 +332,8 @@ panels = {
         "r_m2s_lr2e-4_s0", "r_m2s_lr6e-4_s0", "r_m2s_lr6e-4_s1", "r_m2s_lr1e-3_s0", "r_m2s_lr1e-3_s1"],
     "DiPE, the recipe trained 144 / 288 / 576 steps (b4x144 / 288 / 576)": [
         "r_b4x144_s0", "r_b4x288_s0", "r_b4x576_s0"],
+    "Cityscapes DiPE w/o outlier masking, seeds 0 (the pipeline's) / 1 / 2": [
+        "r_cs_nool_s0", "r_cs_nool_s1", "r_cs_nool_s2"],
 }
 table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
               "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
