@@ -273,9 +273,10 @@ else:
 #    before this commit's run, not on its AMD EPYC: their step-0 validation is 0.4949, this run's
 #    0.4951; the 144-step figures are `fb27643`'s run.)
 # 17. **The same code on another CPU is another run** (the table after the depth bands below): the
-#    checkout of this commit's run was new, so `dvc repro` regenerated the world (byte-identical
-#    to `fb27643`'s: every data-prep output hash in `dvc.lock` unchanged), the pretraining and all
-#    31 trainings, on an AMD EPYC where `fb27643`'s ran on an Intel Xeon. Nothing else changed
+#    checkout of this commit's run was new, so `dvc repro` regenerated the world (its manifest,
+#    its data metrics and the contact sheet of the test images have `fb27643`'s hashes in
+#    `dvc.lock`), the pretraining and all 31 trainings, on an AMD EPYC where `fb27643`'s ran on
+#    an Intel Xeon. Nothing else changed
 #    (evaluations now take the training's one thread, as the lanes' already did), yet the 21 Eigen
 #    rows moved by 0.025 of Eigen abs rel on average, by up to 0.084, and DiPE's seeds went from
 #    0.275 / 0.348 / 0.270 to 0.295 / 0.298 / 0.260. The two CPUs' kernels round differently, and
