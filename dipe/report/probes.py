@@ -13,7 +13,7 @@ from typing import Sequence
 
 from matplotlib.figure import Figure
 
-from dipe.report.results import metrics_path
+from dipe.report.results import load_metrics, metric_value
 
 __all__ = ["Probe", "load_probe", "load_probes", "probes_figure", "probes_markdown", "depth_bands_markdown",
            "headline_metrics", "run_comparison_markdown"]
@@ -121,14 +121,14 @@ def depth_bands_markdown(results: dict) -> str:
     return "\n".join(lines)
 
 
-def headline_metrics(eigen: dict, regions: dict | None = None) -> dict[str, float]:
+def headline_metrics(eigen: dict, regions: dict | None = None) -> dict[str, float | None]:
     """A variant's headline figures from its metrics JSONs (``results/metrics/eigen/<v>.json``
     and, where it has one, ``results/metrics/regions/<v>.json``): ``eigen_abs_rel``,
     ``eigen_a1`` and ``background_abs_rel`` / ``dynamic_abs_rel``."""
-    row = {"eigen_abs_rel": float(eigen["metrics"]["abs_rel"]), "eigen_a1": float(eigen["metrics"]["a1"])}
+    row = {"eigen_abs_rel": metric_value(eigen, "abs_rel"), "eigen_a1": metric_value(eigen, "a1")}
     if regions is not None:
         for region in ("background", "dynamic"):
-            row[f"{region}_abs_rel"] = float(regions["regions"][region]["metrics"]["abs_rel"])
+            row[f"{region}_abs_rel"] = metric_value(regions, "abs_rel", region)
     return row
 
 
@@ -144,12 +144,12 @@ def run_comparison_markdown(earlier: dict, results_dir: str | Path) -> str:
     differences: dict[str, float] = {}
     for old in earlier["rows"]:
         variant = old["variant"]
-        eigen_path = metrics_path(results_dir, "eigen", variant)
-        if not eigen_path.is_file():
+        eigen = load_metrics(results_dir, "eigen", variant)
+        if eigen.problem == "missing":
             continue
-        regions_path = metrics_path(results_dir, "regions", variant)
-        regions = json.loads(regions_path.read_text()) if regions_path.is_file() else None
-        new = headline_metrics(json.loads(eigen_path.read_text()), regions)
+        if eigen.data is None:
+            raise ValueError(f"{eigen.path}: {eigen.problem}")
+        new = headline_metrics(eigen.data, load_metrics(results_dir, "regions", variant).data)
         differences[variant] = new["eigen_abs_rel"] - old["eigen_abs_rel"]
         cells = []
         for region in ("background", "dynamic"):
