@@ -7,8 +7,10 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/01_data_prep.ipynb
       results/notebooks/01_data_prep.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/01_data_prep.ipynb
     deps:
       - notebooks/01_data_prep.ipynb
+      - dipe/report/scrub.py
       - dipe/synthetic
       - dipe/data
       - dipe/config
@@ -211,6 +213,7 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/02_train_baselines.ipynb
       results/notebooks/02_train_baselines.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/02_train_baselines.ipynb
     deps:
       - notebooks/02_train_baselines.ipynb
       - dipe/report
@@ -244,6 +247,7 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/03_ablations.ipynb
       results/notebooks/03_ablations.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/03_ablations.ipynb
     deps:
       - notebooks/03_ablations.ipynb
       - dipe/report
@@ -277,6 +281,7 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/04_motion_patterns.ipynb
       results/notebooks/04_motion_patterns.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/04_motion_patterns.ipynb
     deps:
       - notebooks/04_motion_patterns.ipynb
       - dipe/report
@@ -303,6 +308,7 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/05_odometry.ipynb
       results/notebooks/05_odometry.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/05_odometry.ipynb
     deps:
       - notebooks/05_odometry.ipynb
       - dipe/report
@@ -324,6 +330,7 @@ stages:
       mkdir -p results/notebooks &&
       papermill --no-progress-bar -k python3 notebooks/06_cityscapes.ipynb
       results/notebooks/06_cityscapes.ipynb -p profile ${profile} -p results_dir ${paths.results}
+      && python -m dipe.report.scrub results/notebooks/06_cityscapes.ipynb
     deps:
       - notebooks/06_cityscapes.ipynb
       - dipe/report

@@ -30,7 +30,8 @@ from dipe.config import find_repo_root, load_config
 ROOT = find_repo_root()
 RESULTS = Path(results_dir) if results_dir else Path(tempfile.mkdtemp(prefix="dipe-smoke-"))
 cfg = load_config("dipe", profile, params_path=ROOT / "params.yaml")
-print(f"profile {cfg.profile}: data in {cfg.data_path('kitti_raw').parent}, results in {RESULTS}")
+print(f"profile {cfg.profile}: data in {cfg.data_path('kitti_raw').parent.relative_to(ROOT, walk_up=True)}, "
+      f"results in {RESULTS.relative_to(ROOT, walk_up=True) if RESULTS.is_absolute() else RESULTS}")
 
 # %% [markdown]
 # ## The world (or the real data)
@@ -60,7 +61,7 @@ for name, count in summary.items():
 # %%
 from dipe.data import export_eigen_gt
 gt_path = export_eigen_gt(cfg)
-print(gt_path)
+print(Path(gt_path).relative_to(ROOT, walk_up=True))
 
 # %% [markdown]
 # ## What the data look like
@@ -90,5 +91,8 @@ print(json.dumps(shares, indent=1))
 record = {"profile": cfg.profile, "datasets": summary, "eigen_test_motion_patterns": shares}
 atomic_write_json(RESULTS / "metrics" / "data" / f"{cfg.profile}.json", record)
 # the stamp later stages depend on: absent in a fresh clone, so `dvc repro` prepares the data
+# `world`: the digest of every file of the synthetic world, so dvc.lock proves a regenerated
+# world the same byte for byte (and a change of the generator that writes the same files
+# retrains nothing)
 atomic_write_json(ROOT / "data" / "prepared" / f"{cfg.profile}.json",
-                  dict(record, world=manifest and manifest["settings_hash"]))
+                  dict(record, world=manifest and manifest["content_sha256"]));

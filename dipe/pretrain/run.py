@@ -9,7 +9,9 @@ Writes into ``<paths.runs>/<profile>/pretrain/``:
 - ``decoder.pt`` (``pretrain.head: decoder`` only): the U-Net decoder's five levels
   (``DepthDecoder.stages_state_dict``, no head), written the same way, which
   ``train.decoder_weights: runs/<profile>/pretrain/decoder.pt`` names;
-- ``metrics.json``: settings, loss curve, and pixel accuracy / mean IoU on the validation split.
+- ``metrics.json``: settings, loss curve, and pixel accuracy / mean IoU on the validation split;
+  file names relative to the folder and no wall time, so that a rerun on the same machine writes
+  the same bytes (the folder is the DVC output every training depends on).
 """
 
 from __future__ import annotations
@@ -137,7 +139,10 @@ def pretrain(cfg: Config, progress: bool = True) -> PretrainResult:
                             steps=settings.steps,
                             seconds=time.perf_counter() - started, final_loss=losses[-1],
                             pixel_accuracy=accuracy, mean_iou=miou, losses=losses)
-    atomic_write_json(paths["metrics"], {**asdict(result), "config": to_dict(cfg.pretrain),
+    recorded = {**asdict(result), "encoder": paths["encoder"].name,
+                "decoder": paths["decoder"].name if result.decoder else None}
+    recorded.pop("seconds")
+    atomic_write_json(paths["metrics"], {**recorded, "config": to_dict(cfg.pretrain),
                                          "train_frames": len(train_set), "val_frames": len(val_loader.dataset)})
     if progress:
         print(f"[pretrain {cfg.profile}] done in {result.seconds:.1f} s: val pixel accuracy "

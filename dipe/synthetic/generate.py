@@ -3,7 +3,8 @@
 ``generate`` plans the world (``plan.py``), writes the per-date calibrations, runs one job per
 KITTI drive, odometry sequence and Cityscapes snippet (in parallel processes), writes the split
 lists, and finally ``synthetic_manifest.json`` with a hash of every setting that shapes the
-output. A root whose manifest hash matches is left alone; one whose hash differs is regenerated
+output and ``content_sha256``, a digest of every file written (``content_digest``), so two worlds
+can be proved the same byte for byte. A root whose manifest hash matches is left alone; one whose hash differs is regenerated
 (the generator only ever deletes folders of a root that carries its manifest).
 """
 
@@ -30,7 +31,8 @@ from dipe.synthetic.jobs import KittiDriveJob, OdometryJob, SnippetJob, drive_ri
 from dipe.synthetic.plan import ANNOTATED_FRAME, EDGE, SNIPPET_LENGTH, Layout, Plan, make_plan, seed_sequence
 from dipe.synthetic.rig import axis_angle, round_written
 
-__all__ = ["GENERATOR_VERSION", "MANIFEST", "GenerateResult", "generate", "settings_hash", "read_manifest"]
+__all__ = ["GENERATOR_VERSION", "MANIFEST", "GenerateResult", "generate", "settings_hash", "read_manifest",
+           "content_digest"]
 
 GENERATOR_VERSION = 1
 MANIFEST = "synthetic_manifest.json"
@@ -61,6 +63,23 @@ def _settings(syn: SyntheticConfig, data: DataConfig) -> dict:
                                            "splits", "motion_labels", "image_ext")}
     return {"generator": "dipe.synthetic", "version": GENERATOR_VERSION, "code": code_hash(),
             "synthetic": to_dict(syn), "layout": layout}
+
+
+def content_digest(root: str | Path, files: list[Path] | None = None) -> str:
+    """SHA-256 over every file of a world: each file's path relative to ``root`` and its bytes.
+
+    ``files``: the files to digest (default: every file under ``root`` but the manifest and the
+    lock), taken in sorted relative-path order, so the digest does not depend on listing order.
+    """
+    root = Path(root)
+    if files is None:
+        files = [p for p in root.rglob("*") if p.is_file() and p.name not in (MANIFEST, LOCK)]
+    h = hashlib.sha256()
+    for rel in sorted(p.relative_to(root).as_posix() for p in files):
+        data = (root / rel).read_bytes()
+        h.update(rel.encode() + b"\0" + str(len(data)).encode() + b"\0")
+        h.update(data)
+    return h.hexdigest()
 
 
 def settings_hash(syn: SyntheticConfig, data: DataConfig) -> str:
@@ -274,6 +293,7 @@ def _generate(syn: SyntheticConfig, data: DataConfig, root: Path, *, workers: in
         "settings_hash": digest,
         "files": len(files),
         "bytes": int(sum(p.stat().st_size for p in files)),
+        "content_sha256": content_digest(root, files),
         "splits": split_counts,
         "kitti": {"dates": [list(d) for d in plan.dates], "drives": len(plan.drives),
                   "val_selection_crop": list(plan.crop)},
