@@ -19,7 +19,7 @@ results_dir = None     # None: a temporary folder (smoke runs write nothing into
 
 # %%
 from pathlib import Path
-import json, tempfile
+import json, os, tempfile
 
 import matplotlib
 matplotlib.use("Agg")
@@ -30,8 +30,8 @@ from dipe.config import find_repo_root, load_config
 ROOT = find_repo_root()
 RESULTS = Path(results_dir) if results_dir else Path(tempfile.mkdtemp(prefix="dipe-smoke-"))
 cfg = load_config("dipe", profile, params_path=ROOT / "params.yaml")
-print(f"profile {cfg.profile}: data in {cfg.data_path('kitti_raw').parent.relative_to(ROOT, walk_up=True)}, "
-      f"results in {RESULTS.relative_to(ROOT, walk_up=True) if RESULTS.is_absolute() else RESULTS}")
+print(f"profile {cfg.profile}: data in {os.path.relpath(cfg.data_path('kitti_raw').parent, ROOT)}, "
+      f"results in {os.path.relpath(RESULTS, ROOT)}")
 
 # %% [markdown]
 # ## The world (or the real data)
@@ -61,7 +61,7 @@ for name, count in summary.items():
 # %%
 from dipe.data import export_eigen_gt
 gt_path = export_eigen_gt(cfg)
-print(Path(gt_path).relative_to(ROOT, walk_up=True))
+print(os.path.relpath(gt_path, ROOT))
 
 # %% [markdown]
 # ## What the data look like
