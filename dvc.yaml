@@ -206,6 +206,48 @@ stages:
         - results/metrics/cityscapes/${item}.json:
             cache: false
 
+  # The paper's mechanism on the synthetic world's truth (dipe.truth): the photometric optimum of
+  # every object, what each mask keeps of each motion pattern at the true depth and ego-motion,
+  # the protocols applied to the exact depth (the evaluation floor), Fig. 3 by motion pattern.
+  # Under a profile on real data it only says that there is no truth.
+  truth:
+    cmd: python -m dipe truth --quiet
+    deps:
+      - data/prepared/${profile}.json
+      - runs/${profile}/dipe/snapshots
+      - dipe/truth
+      - dipe/masks.py
+      - dipe/photometric.py
+      - dipe/geometry.py
+      - dipe/evaluate
+      - dipe/metrics.py
+      - dipe/data
+      - dipe/config
+    params:
+      - profile
+      - method
+      - profiles.${profile}.train
+      - profiles.${profile}.evaluate
+    metrics:
+      - results/metrics/truth/${profile}.json:
+          cache: false
+
+  # The claims scorecard: each claim of the paper, the measurement that tests it, our figures
+  # and a verdict by a stated rule (dipe.report.claims), from every metrics file.
+  claims:
+    cmd: python -m dipe claims
+    deps:
+      - dipe/report
+      - results/metrics
+    params:
+      - profile
+      - pipeline
+    outs:
+      - results/tables/claims.md:
+          cache: false
+      - results/tables/claims.csv:
+          cache: false
+
   # The notebooks: each reads the metrics of its tables, writes them and its figures.
 
   train_baselines:
@@ -218,6 +260,7 @@ stages:
       - notebooks/02_train_baselines.ipynb
       - dipe/report
       - results/metrics/eigen
+      - results/metrics/truth
       - results/metrics/benchmark
       - runs/${profile}/dipe/checkpoints
       - runs/${profile}/baseline2/checkpoints
@@ -286,6 +329,8 @@ stages:
       - notebooks/04_motion_patterns.ipynb
       - dipe/report
       - results/metrics/regions
+      - results/metrics/truth
+      - results/tables/claims.csv
       - runs/${profile}/dipe/checkpoints
       - runs/${profile}/baseline2/checkpoints
       - runs/${profile}/monodepth2_m/checkpoints
@@ -301,6 +346,12 @@ stages:
       - results/tables/table_4.tex:
           cache: false
       - results/figures/fig5_qualitative_moving.png:
+          cache: false
+      - results/figures/mechanism_optimum.png:
+          cache: false
+      - results/figures/mechanism_kept.png:
+          cache: false
+      - results/figures/fig3_by_pattern.png:
           cache: false
 
   odometry:

@@ -16,11 +16,13 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
 - ``dipe.predict`` (depth for your own images and videos): ``config``, ``io``, ``data``, ``nets``.
 - ``dipe.optim``: the optimiser (Adam, fused); nothing of the project.
 - ``dipe.pretrain``: ``config``, ``io``, ``data``, ``nets``, ``geometry``, ``optim``.
-- ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.
+- ``dipe.truth`` (the paper's mechanism measured on the synthetic world's truth): ``geometry``,
+  ``photometric``, ``masks``, ``data``, ``evaluate``, ``metrics``.
+- ``dipe.train``: anything above but ``truth``. ``dipe.report``: ``config``, ``io``, ``evaluate``.
 - ``dipe.repro`` (``dvc repro`` with the training stages side by side): only the three above; it
   runs the stages as processes.
-- ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` module may
-  import ``dipe.cli`` for the shared options.
+- ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` (or
+  ``*_cli``) module may import ``dipe.cli`` for the shared options.
 
 ``tests/test_import_rule.py`` enforces this.
 """

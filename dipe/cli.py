@@ -21,6 +21,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "pretrain": ("dipe.pretrain.cli", "pretrain the encoder's shared start (segmentation)"),
     "train": ("dipe.train.cli", "train a variant from params.yaml"),
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
+    "truth": ("dipe.truth.cli", "measure the paper's mechanism on the synthetic world's truth"),
+    "claims": ("dipe.report.claims_cli", "the claims scorecard: each claim of the paper, tested"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),

@@ -9,12 +9,14 @@
 # ---
 
 # %% [markdown]
-# # Stage 4 — depth per motion pattern (Table IV)
+# # Stage 4 — depth per motion pattern (Table IV) and the mechanism behind it
 #
-# The Eigen test pixels split by the motion-pattern labels (background; dynamic = similar,
-# dissimilar (oncoming, crossing), slow, pedestrian, cyclist), each variant median-scaled on the
-# background only, metrics averaged per region. The question of the paper: does outlier masking
-# help on dissimilarly moving objects?
+# The paper's claim: occluded and moving pixels have large photometric errors, an object moving
+# toward the camera is pulled too near by them, and masking them as outliers makes the networks
+# learn such objects better (Sec. III-A/B, Table IV). This stage tests it twice: on the world's
+# truth, where no training noise enters (what the objective asks of each motion pattern and what
+# each mask keeps), and on the trained rows (Table IV, with the direction of each region's errors).
+# The verdicts, from the claims scorecard (`results/tables/claims.md`):
 
 # %% tags=["parameters"]
 profile = "smoke"      # smoke | mini | paper
@@ -29,7 +31,58 @@ from dipe.report.notebook import show_curves, show_grid, show_tables
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
-print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
+print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root)}, "
+      f"writing to {stage.relative(stage.results)}")
+
+# %%
+from IPython.display import Image, Markdown, display
+from dipe.report.claims import claims_section
+
+display(Markdown(claims_section(stage.metrics_root / "tables" / "claims.csv",
+                                ["mechanism.", "bias.", "table4."])))
+
+# %% [markdown]
+# ## The mechanism, at the truth
+#
+# For every Eigen test frame (and frames of the training split) at the network's resolution:
+# the true depth of each object instance scaled by s, the sources warped with the true
+# ego-motion, the training's own photometric error (SSIM + L1, minimum over the sources). s* is
+# the scale where an instance's mean error is lowest: 1 for a static surface, below 1 when the
+# objective would pull the object nearer, above 1 when it would push it away. Then the masks'
+# decisions at the exact depth and pose: what each keeps of each pattern's (pixel, source) pairs.
+
+# %%
+from dipe.report import mechanism
+
+truth = stage.truth()
+if truth is None:
+    print("no truth metrics for this profile (python -m dipe truth; synthetic profiles only)")
+else:
+    test = truth["mechanism"]["test"]
+    display(Markdown(mechanism.mechanism_markdown(test)))
+    for sentence in mechanism.mechanism_sentences(test):
+        print(sentence)
+    figure = mechanism.optimum_figure(truth["mechanism"])
+    figure.savefig(stage.figure_path("mechanism_optimum.png"), dpi=110)
+    display(Image(filename=str(stage.figure_path("mechanism_optimum.png"))))
+    figure = mechanism.kept_figure(test)
+    figure.savefig(stage.figure_path("mechanism_kept.png"), dpi=110)
+    display(Image(filename=str(stage.figure_path("mechanism_kept.png"))))
+
+# %% [markdown]
+# ## Fig. 3 by motion pattern
+#
+# The DiPE run's fixed validation sample, split by the world's labels: the share of each
+# pattern's pairs above the outlier band's upper bound before training, early and at the end.
+
+# %%
+if truth is not None and truth.get("training"):
+    figure = mechanism.training_figure(truth["training"])
+    figure.savefig(stage.figure_path("fig3_by_pattern.png"), dpi=110)
+    display(Image(filename=str(stage.figure_path("fig3_by_pattern.png"))))
+    print("sample:", truth["training"]["sample"]["name"])
+else:
+    print("no snapshots of the dipe run under this profile yet")
 
 # %% [markdown]
 # ## Validation curves
@@ -39,6 +92,9 @@ show_curves(stage, ["IV"])
 
 # %% [markdown]
 # ## Table IV (pixel amounts per region: the paper's and ours)
+#
+# Bias: the median of log(scaled prediction / ground truth) over the region's pixels, + = too
+# far; the exact depth's rows are the floor of the protocol on this world.
 
 # %%
 tables = show_tables(stage, ["IV"])
@@ -60,4 +116,4 @@ for region in ["background", "dynamic", "dissimilar", "similar", "slow"]:
 # The test images with the most pixels of dissimilarly moving objects (label 2).
 
 # %%
-show_grid(stage, ["baseline2", "monodepth2_m", "dipe"], "fig5_qualitative_moving.png", prefer_label=2)
+show_grid(stage, ["baseline2", "monodepth2_m", "dipe"], "fig5_qualitative_moving.png", prefer_label=2);

@@ -102,6 +102,20 @@ def test_eigen_and_regions_for_a_monocular_variant(world, out):
         pred = predict_depths(loaded.depth, [sample.image], loaded.height, loaded.width)[0]
         manual.add(sample.depth_gt, pred, sample.name)
     assert manual.summary()["metrics"] == pytest.approx(eigen["metrics"], rel=1e-5)
+    # the errors' direction under the Eigen protocol's own scaling and clamping, by hand
+    from dipe.evaluate.eigen import median_ratio, resize_prediction, scale_and_clamp, valid_mask
+
+    ratios = []
+    for sample in eval_samples(cfg, "eigen"):
+        pred = predict_depths(loaded.depth, [sample.image], loaded.height, loaded.width)[0]
+        mask = valid_mask(sample.depth_gt, 1e-3, 80.0, True)
+        gt_v = sample.depth_gt[mask].astype(np.float64)
+        pred_v = resize_prediction(pred, sample.depth_gt.shape)[mask].astype(np.float64)
+        pred_v = scale_and_clamp(pred_v, median_ratio(gt_v, pred_v), 1e-3, 80.0)
+        ratios.append(np.log(pred_v / gt_v))
+    ratios = np.concatenate(ratios)
+    assert on_disk["bias"]["median_log_ratio"] == pytest.approx(np.median(ratios), abs=1e-5)
+    assert on_disk["bias"]["pixels"] == ratios.size == on_disk["num_pixels"]
 
     regions = evaluate(cfg, "regions", progress=False, loaded=loaded)
     assert list(regions["regions"]) == list(KITTI_REGIONS)

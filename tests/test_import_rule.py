@@ -22,6 +22,7 @@ ALLOWED = {
     "predict": {"data", "nets"},
     "pretrain": {"data", "nets", "geometry", "optim"},
     "repro": set(),
+    "truth": {"geometry", "photometric", "masks", "data", "evaluate", "metrics"},
 }
 # parts that may not import even BASE: the rule's foundations, the pure metric functions and the
 # optimiser
@@ -60,7 +61,8 @@ def test_every_module_keeps_to_the_import_rule():
             continue
         assert part in ALLOWED, f"{path}: part {part!r} is not in the import rule; add it"
         allowed = STANDALONE[part] | {part} if part in STANDALONE else ALLOWED[part] | BASE | {part}
-        if path.name == "cli.py":  # a part's command-line module uses dipe.cli's shared options
+        if path.name == "cli.py" or path.name.endswith("_cli.py"):  # a part's command-line
+            # module uses dipe.cli's shared options
             allowed.add("cli")
         for imported in _imports(path) - allowed:
             broken.append(f"{path.relative_to(PACKAGE.parent)} imports dipe.{imported}")

@@ -148,8 +148,11 @@ def test_the_tex_reader_sees_the_commented_rows_as_absent():
 # Internal consistency
 # ------------------------------------------------------------------------------------------
 def test_metric_names(paper):
-    for table_id in ("I", "III", "IV", "VI", "f_sweep"):
+    for table_id in ("I", "III", "VI", "f_sweep"):
         assert list(paper.table(table_id).metrics) == DEPTH
+    # Table IV adds the errors' direction, which the paper does not report
+    assert list(paper.table("IV").metrics) == DEPTH + ["bias"]
+    assert all(r.values["bias"] is None for r in paper.table("IV").rows)
     assert list(paper.table("II").metrics) == ["silog", "sq_rel", "abs_rel", "irmse"]
     assert list(paper.table("V").metrics) == ["ate_mean", "ate_std"]
     assert list(paper.table("V").sequences) == ["09", "10"]

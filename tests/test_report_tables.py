@@ -418,3 +418,52 @@ def test_findings_compare_the_seed_spread(paper):
     text = compare_rows(table, "dipe", "baseline2")
     verdict = "exceeds" if abs(mean_a - mean_b) > std else "does not exceed"
     assert f"the difference of the means, {abs(mean_a - mean_b):.3f}, {verdict}" in text
+
+
+def test_table_iv_shows_each_regions_bias_the_paper_does_not_report(tmp_path, paper):
+    data = write_metrics(tmp_path, "regions", "dipe", regions_json("dipe"))
+    table = build_table(paper.table("IV"), {"dipe": data})
+    assert "bias" in table.metrics
+    row = table.row(variant="dipe", region="dissimilar")
+    assert row.cells["bias"].reproduced == pytest.approx(
+        data["regions"]["dissimilar"]["bias"]["median_log_ratio"])
+    assert row.cells["bias"].paper is None
+    assert "Bias (+ far)" in render_markdown(table)
+
+
+def test_a_table_may_not_give_the_paper_a_value_of_an_ours_only_metric():
+    from dipe.report.paper import parse_paper_numbers
+
+    raw = {"label": "x", "protocol": "regions", "metrics": ["abs_rel"], "ours_only": ["bias"],
+           "regions": [{"name": "background", "label": "B", "pixels_k": 1, "percent": 100}],
+           "rows": [{"region": "background", "label": "DiPE", "variant": "dipe",
+                     "values": {"abs_rel": 0.1, "bias": 0.0}}]}
+    from dipe.report.paper import _parse_table
+
+    with pytest.raises(ValueError, match="unknown metric"):
+        _parse_table("IV", raw, "test")
+    raw["rows"][0]["values"] = {"abs_rel": 0.1}
+    parsed = _parse_table("IV", raw, "test")
+    assert parsed.metrics == ("abs_rel", "bias") and parsed.rows[0].values["bias"] is None
+    assert parse_paper_numbers  # the public parser takes the same path
+
+
+def test_the_exact_depth_floor_follows_each_region_in_table_iv_and_ends_table_i(tmp_path, paper):
+    from dipe.report.tables import FLOOR_ROWS, FLOOR_VARIANT
+
+    regions = write_metrics(tmp_path, "regions", "dipe", regions_json("dipe"))
+    eigen = write_metrics(tmp_path, "eigen", "dipe", eigen_json("dipe"))
+    floor = {"regions": {kind: regions_json(kind, seed=3) for kind in FLOOR_ROWS},
+             "eigen": {kind: eigen_json(kind, seed=4) for kind in FLOOR_ROWS}}
+    table = build_table(paper.table("IV"), {"dipe": regions}, floor=floor)
+    order = [(r.region, r.variant) for r in table.rows]
+    for region in [r.name for r in table.regions]:
+        block = [v for reg, v in order if reg == region]
+        assert block[-2:] == [FLOOR_VARIANT, FLOOR_VARIANT], region
+    floor_row = [r for r in table.rows if r.variant == FLOOR_VARIANT and r.region == "slow"][0]
+    assert floor_row.cells["abs_rel"].reproduced == pytest.approx(
+        floor["regions"]["full_resolution"]["regions"]["slow"]["metrics"]["abs_rel"])
+    table_i = build_table(paper.table("I"), {"dipe": eigen}, floor=floor)
+    assert [r.variant for r in table_i.rows[-2:]] == [FLOOR_VARIANT, FLOOR_VARIANT]
+    assert table_i.rows[-1].label == FLOOR_ROWS["network_size"]
+    assert build_table(paper.table("I"), {"dipe": eigen}).rows[-1].variant != FLOOR_VARIANT

@@ -12,7 +12,9 @@ Per image (the DiPE authors' protocol):
 3. clamp to ``[min_depth, max_depth]``, then the seven metrics over each region's pixels;
 4. each region's metrics averaged over images **weighted by the image's pixel count in the
    region**; images with no pixel in the region are skipped. ``amount`` is the region's pixel
-   count over all images, ``percent`` its share of all evaluated pixels.
+   count over all images, ``percent`` its share of all evaluated pixels;
+5. ``bias``: the direction of the region's errors after the same scaling and clamping
+   (:func:`dipe.evaluate.bias.signed_bias`, + = too far), over its pixels pooled across images.
 
 A region is a named set of label values: ``KITTI_REGIONS`` for the motion-pattern labels (0
 background with static objects, 1 similar, 2 dissimilar, 3 slow, 4 pedestrian, 5 cyclist;
@@ -26,6 +28,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from dipe.evaluate.bias import log_ratios, signed_bias
 from dipe.evaluate.bootstrap import bootstrap_intervals, resample_counts
 from dipe.evaluate.eigen import (Scaling, median_ratio, ratio_stats, resize_prediction,
                                  scale_and_clamp, valid_mask)
@@ -83,6 +86,7 @@ class RegionProtocol:
     pixels: list[int] = field(default_factory=list)
     scale_fallback: list[str] = field(default_factory=list)
     without_gt: list[str] = field(default_factory=list)
+    ratios_log: dict[str, list] = field(default_factory=dict)  # per region, per image log(pred/gt)
 
     def __post_init__(self) -> None:
         if BACKGROUND not in self.regions:
@@ -91,6 +95,7 @@ class RegionProtocol:
         for name in self.regions:
             self.errors.setdefault(name, [])
             self.counts.setdefault(name, [])
+            self.ratios_log.setdefault(name, [])
 
     def add(self, gt: np.ndarray, pred: np.ndarray, labels: np.ndarray, name: str = "") -> None:
         gt = np.asarray(gt, dtype=np.float32)
@@ -121,13 +126,15 @@ class RegionProtocol:
             self.counts[region].append(n)
             self.errors[region].append(
                 depth_errors_array(gt_values[inside], pred_values[inside]) if n else None)
+            if n:
+                self.ratios_log[region].append(log_ratios(gt_values[inside], pred_values[inside]))
         self.names.append(name)
         self.pixels.append(int(mask.sum()))
 
     def summary(self, bootstrap_samples: int = 0, confidence: float = 0.95,
                 seed: int = 0) -> dict:
-        """Per region ``metrics``, ``intervals``, ``amount``, ``percent``, ``num_images``; plus the
-        scale ratios, ``num_images`` and ``total_pixels``."""
+        """Per region ``metrics``, ``intervals``, ``amount``, ``percent``, ``num_images``, ``bias``;
+        plus the scale ratios, ``num_images`` and ``total_pixels``."""
         if not self.names:
             raise ValueError("region protocol: no image with valid ground truth was evaluated")
         n_images = len(self.names)
@@ -144,6 +151,8 @@ class RegionProtocol:
                 "amount": amount,
                 "percent": 100.0 * amount / total if total else 0.0,
                 "num_images": int(sum(1 for c in counts if c > 0)),
+                "bias": (signed_bias(np.concatenate(self.ratios_log[region]))
+                         if self.ratios_log[region] else None),
             }
             if counts_matrix is not None and mean is not None:
                 values = np.stack([e if e is not None else np.zeros(len(DEPTH_METRICS))

@@ -10,7 +10,8 @@ returns) one JSON object holding every number the paper's table needs plus what 
   protocols, or one global factor for the benchmark) or ``none`` (stereo/depth supervision),
   with the ratios' median and spread;
 * the metrics: ``metrics`` + ``intervals`` (eigen, benchmark), ``regions`` (regions,
-  cityscapes), ``sequences`` (odometry); counts of images and pixels;
+  cityscapes), ``sequences`` (odometry); counts of images and pixels; ``bias`` (eigen; per region
+  in ``regions``): the errors' direction, ``dipe.evaluate.bias``;
 * ``bootstrap`` (samples, confidence, seed), ``flip_post_process``, ``input_size``, the depth range.
 """
 
@@ -86,11 +87,17 @@ def _depth_stream(cfg: Any, loaded: Any, samples: Iterable[Any], desc: str,
 def _run_eigen(cfg: Any, loaded: Any, progress: bool) -> dict:
     from dipe.data import eval_samples
 
-    protocol = EigenProtocol(scaling_for(cfg.method.supervision), cfg.evaluate.min_depth,
-                             cfg.evaluate.max_depth, crop=True)
+    scaling = scaling_for(cfg.method.supervision)
+    protocol = EigenProtocol(scaling, cfg.evaluate.min_depth, cfg.evaluate.max_depth, crop=True)
+    # the errors' direction: one region holding every evaluated pixel, whose per-image median
+    # scale is the Eigen protocol's own
+    direction = RegionProtocol({"background": (0,)}, scaling, cfg.evaluate.min_depth,
+                               cfg.evaluate.max_depth, crop=True)
     for sample, pred in _depth_stream(cfg, loaded, eval_samples(cfg, "eigen"), "eigen", progress):
         protocol.add(sample.depth_gt, pred, sample.name)
-    return {**protocol.summary(**_bootstrap_args(cfg)), "crop": list(EIGEN_CROP)}
+        direction.add(sample.depth_gt, pred, np.zeros(sample.depth_gt.shape, np.uint8), sample.name)
+    bias = direction.summary()["regions"]["background"]["bias"]
+    return {**protocol.summary(**_bootstrap_args(cfg)), "crop": list(EIGEN_CROP), "bias": bias}
 
 
 def _run_regions(cfg: Any, loaded: Any, progress: bool) -> dict:

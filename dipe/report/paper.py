@@ -35,7 +35,7 @@ TABLE_IDS = ("I", "II", "III", "IV", "V", "VI")
 _ROW_KEYS = {"label", "values", "sequences", "group", "region", "variant", "note", "train",
              "resolution", "frames", "full_res", "weighted", "outlier", "dagger", "f"}
 _TABLE_KEYS = {"label", "caption", "protocol", "metrics", "decimals", "columns", "legend", "rows",
-               "regions", "sequences"}
+               "regions", "sequences", "ours_only"}
 
 
 @dataclass(frozen=True)
@@ -150,17 +150,21 @@ def _number(value: Any, where: str) -> float | None:
     return float(value)
 
 
-def _parse_values(values: Any, metrics: tuple[str, ...], where: str) -> dict[str, float | None]:
+def _parse_values(values: Any, metrics: tuple[str, ...], where: str,
+                  ours_only: tuple[str, ...] = ()) -> dict[str, float | None]:
+    """The paper's value of every metric (``ours_only``: metrics the paper does not report,
+    always None and never given)."""
     if not isinstance(values, Mapping):
         raise ValueError(f"{where}: expected a mapping metric -> value")
-    unknown = set(values) - set(metrics)
+    printed = [m for m in metrics if m not in ours_only]
+    unknown = set(values) - set(printed)
     if unknown:
         raise ValueError(f"{where}: unknown metric(s) {sorted(unknown)}; the table's metrics: "
-                         f"{list(metrics)}")
-    missing = [m for m in metrics if m not in values]
+                         f"{printed}")
+    missing = [m for m in printed if m not in values]
     if missing:
         raise ValueError(f"{where}: missing metric(s) {missing}")
-    return {m: _number(values[m], f"{where}.{m}") for m in metrics}
+    return {m: None if m in ours_only else _number(values[m], f"{where}.{m}") for m in metrics}
 
 
 def _parse_table(table_id: str, raw: Mapping[str, Any], where: str,
@@ -173,7 +177,9 @@ def _parse_table(table_id: str, raw: Mapping[str, Any], where: str,
     for key in ("label", "protocol", "metrics", "rows"):
         if key not in raw:
             raise ValueError(f"{where}: missing key {key!r}")
-    metrics = tuple(str(m) for m in raw["metrics"])
+    # ours_only: columns of our rows the paper does not report (e.g. the errors' direction)
+    ours_only = tuple(str(m) for m in raw.get("ours_only") or ())
+    metrics = tuple(str(m) for m in raw["metrics"]) + ours_only
     regions = tuple(
         Region(name=str(r["name"]), label=str(r["label"]), pixels_k=float(r["pixels_k"]),
                percent=float(r["percent"]))
@@ -207,10 +213,10 @@ def _parse_table(table_id: str, raw: Mapping[str, Any], where: str,
                                  f"{list(sequences)}")
             for seq in sequences:
                 rows.append(PaperRow(sequence=seq, values=_parse_values(
-                    per_sequence[seq], metrics, f"{rwhere}.sequences.{seq}"), **common))
+                    per_sequence[seq], metrics, f"{rwhere}.sequences.{seq}", ours_only), **common))
         elif paper_values:
             rows.append(PaperRow(values=_parse_values(row.get("values"), metrics,
-                                                      f"{rwhere}.values"), **common))
+                                                      f"{rwhere}.values", ours_only), **common))
         else:
             if "values" in row:
                 raise ValueError(f"{rwhere}: this table has no paper values")

@@ -132,8 +132,10 @@ tables:
     caption: "Depth Evaluation of Background and Dynamic Objects."
     protocol: regions
     metrics: [abs_rel, sq_rel, rmse, rmse_log, a1, a2, a3]
+    # bias: the median log(scaled prediction / GT) over the region's pixels (+ = too far)
+    ours_only: [bias]
     decimals: 3
-    legend: "Monodepth2-S: the stereo-image training; Monodepth2-M: the monocular-video training. Region: pixels with ground-truth depth (amount, percent)."
+    legend: "Monodepth2-S: the stereo-image training; Monodepth2-M: the monocular-video training. Region: pixels with ground-truth depth (amount, percent). Bias: the median of log(scaled prediction / ground truth) over the region's pixels, + = too far (0.22 = 1.25x too far), not reported by the paper."
     regions:
       - {name: background, label: "Background", pixels_k: 11379, percent: 96.29}
       - {name: dynamic, label: "Dynamic Objects", pixels_k: 438, percent: 3.71}

@@ -41,6 +41,7 @@ METRIC_HEADERS: dict[str, str] = {
     "abs_rel": "Abs Rel ↓", "sq_rel": "Sq Rel ↓", "rmse": "RMSE ↓", "rmse_log": "RMSE log ↓",
     "a1": "δ<1.25 ↑", "a2": "δ<1.25² ↑", "a3": "δ<1.25³ ↑",
     "silog": "SILog ↓", "irmse": "iRMSE ↓", "ate_mean": "ATE mean", "ate_std": "ATE std",
+    "bias": "Bias (+ far)",
 }
 _BENCHMARK_HEADERS = {"sq_rel": "sqErrorRel ↓", "abs_rel": "absErrorRel ↓"}
 _COLUMN_HEADERS = {"train": "Train", "resolution": "Resolution", "frames": "# frames",

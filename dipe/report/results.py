@@ -113,6 +113,9 @@ def metric_value(data: Mapping[str, Any] | None, metric: str, region: str | None
     node = _scope(data, region, sequence)
     if node is None:
         return None
+    if metric == "bias":  # the errors' direction (dipe.evaluate.bias): its median log ratio
+        bias = node.get("bias")
+        return _finite(bias.get("median_log_ratio")) if isinstance(bias, Mapping) else None
     metrics = node.get("metrics")
     if isinstance(metrics, Mapping) and metric in metrics:
         return _finite(metrics[metric])

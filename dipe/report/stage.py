@@ -8,6 +8,8 @@ params.yaml, beside it).
 
 from __future__ import annotations
 
+import json
+import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,10 +51,29 @@ class Stage:
         tables = build_tables(self.metrics_root, load_paper_numbers(), self.labels(), table_ids,
                               notes=[profile_note(self.profile, self.synthetic)],
                               replicates=pipeline_replicates(self.params),
-                              variant_notes=training_notes(self.params, self.profile))
+                              variant_notes=training_notes(self.params, self.profile),
+                              floor=(self.truth() or {}).get("floor"))
         for table in tables:
             write_table(table, self.results / "tables")
         return tables
+
+    def relative(self, path: Path) -> str:
+        """``path`` relative to the repository (what a notebook prints: no checkout's path)."""
+        return os.path.relpath(path, self.root)
+
+    def figure_path(self, name: str) -> Path:
+        """``<results>/figures/<name>``, its folder made."""
+        folder = self.results / "figures"
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder / name
+
+    def truth(self) -> dict | None:
+        """The truth metrics of this profile (``python -m dipe truth``), None where absent."""
+        path = self.metrics_root / "metrics" / "truth" / f"{self.profile}.json"
+        if not path.is_file():
+            return None
+        data = json.loads(path.read_text())
+        return None if data.get("skipped") else data
 
     def markdown(self, table: Table) -> str:
         return render_markdown(table)

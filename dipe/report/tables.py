@@ -27,6 +27,9 @@ __all__ = [
     "build_tables",
     "protocol_notes",
     "seed_statistics",
+    "floor_rows",
+    "FLOOR_TABLES",
+    "FLOOR_ROWS",
 ]
 
 DASH = "—"
@@ -253,6 +256,52 @@ def _profile_warning(files: Mapping[str, MetricsFile]) -> list[str]:
             + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable."]
 
 
+FLOOR_TABLES = ("I", "IV")
+"""The tables that show the evaluation floor where the profile's world has truth."""
+
+FLOOR_ROWS: dict[str, str] = {
+    "full_resolution": "Exact depth (the world's own, full resolution)",
+    "network_size": "Exact depth at the network's size",
+}
+"""The floor's rows (``dipe.truth.floor``): the protocol applied to the exact depth."""
+
+FLOOR_VARIANT = "exact_depth"
+
+
+def floor_rows(table: PaperTable, floor: Mapping[str, Any] | None) -> list[TableRow]:
+    """The evaluation floor's rows of ``table`` from the truth metrics' ``floor`` (None or a
+    protocol without one: no rows), one pair per region where the table has regions."""
+    protocol_floor = (floor or {}).get(table.protocol)
+    if not isinstance(protocol_floor, Mapping):
+        return []
+    rows = []
+    for region in [r.name for r in table.regions] or [None]:
+        for kind, label in FLOOR_ROWS.items():
+            data = protocol_floor.get(kind)
+            if not isinstance(data, Mapping):
+                continue
+            cells = {key: Cell(reproduced=metric_value(data, metric, region, sequence),
+                               interval=metric_interval(data, metric, region, sequence))
+                     for key, sequence, metric in _cell_keys(table)}
+            rows.append(TableRow(label=label, variant=FLOOR_VARIANT,
+                                 variant_label="the synthetic world's exact depth: the floor",
+                                 status="reproduced", group="floor", region=region,
+                                 columns={c: None for c in table.columns}, cells=cells))
+    return rows
+
+
+def _with_floor(rows: list[TableRow], floor: list[TableRow]) -> list[TableRow]:
+    """``rows`` with each region's floor rows after that region's last row."""
+    if not floor:
+        return rows
+    out = list(rows)
+    for region in dict.fromkeys(r.region for r in floor):
+        own = [r for r in floor if r.region == region]
+        last = max((i for i, r in enumerate(out) if r.region == region), default=len(out) - 1)
+        out[last + 1:last + 1] = own
+    return out
+
+
 def _title(table: PaperTable) -> str:
     name = f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
     return name + (f": {table.caption}" if table.caption else "")
@@ -261,19 +310,22 @@ def _title(table: PaperTable) -> str:
 def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
                 notes: Sequence[str] = (),
-                replicates: Mapping[str, Sequence[str]] | None = None) -> Table:
+                replicates: Mapping[str, Sequence[str]] | None = None,
+                floor: Mapping[str, Any] | None = None) -> Table:
     """Build one table from the paper's rows and the reproduced metrics.
 
     ``metrics``: variant -> MetricsFile | parsed JSON dict | None (a variant absent from the
     mapping counts as missing). ``labels``: variant -> params.yaml label (the honest name of our
     re-implementation). ``include_paper_only``: keep the rows of other methods (paper values only).
     ``replicates``: variant -> the variants repeating it with other seeds (their metrics in
-    ``metrics`` too); their cells get the mean ± std over seeds.
+    ``metrics`` too); their cells get the mean ± std over seeds. ``floor``: the truth metrics'
+    ``floor`` (``dipe.truth``), shown as the exact depth's rows (:func:`floor_rows`).
     """
     files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
     repeat_files = {v: [_as_metrics_file(r, table.protocol, metrics.get(r)) for r in reps]
                     for v, reps in (replicates or {}).items() if v in files}
     rows = _build_rows(table, files, repeat_files, labels or {}, include_paper_only)
+    rows = _with_floor(rows, floor_rows(table, floor))
     all_notes = (*notes, *_profile_warning(files), *((table.legend,) if table.legend else ()))
     return Table(id=table.id, title=_title(table), protocol=table.protocol,
                  metrics=table.metrics, decimals=table.decimals, columns=table.columns,
@@ -291,10 +343,12 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  table_ids: Iterable[str] | None = None,
                  notes: Sequence[str] = (),
                  replicates: Mapping[str, Sequence[str]] | None = None,
-                 variant_notes: Mapping[str, str] | None = None) -> list[Table]:
+                 variant_notes: Mapping[str, str] | None = None,
+                 floor: Mapping[str, Any] | None = None) -> list[Table]:
     """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
     as in :func:`build_table` (params.yaml's ``pipeline.replicates``); ``variant_notes``:
-    variant -> a note that every table showing it (or one of its replicates) carries."""
+    variant -> a note that every table showing it (or one of its replicates) carries;
+    ``floor``: the truth metrics' ``floor``, shown in :data:`FLOOR_TABLES`."""
     variant_notes = variant_notes or {}
     replicates = replicates or {}
     paper = paper or load_paper_numbers()
@@ -308,8 +362,14 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
         files = load_protocol(results_dir, spec.protocol, shown)
         extra = protocol_notes(spec.protocol, [files[v] for v in own])
         extra += [variant_notes[v] for v in dict.fromkeys(shown) if v in variant_notes]
+        shows_floor = floor if table_id in FLOOR_TABLES else None
+        if shows_floor:
+            extra.append("Exact depth: the protocol applied to the synthetic world's exact depth "
+                         "instead of a network's (at full resolution, and averaged to the "
+                         "network's size and resized back): the best any model can score here "
+                         "(the velodyne ground truth and the camera see the scene from two places).")
         tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
-                                  replicates=repeats))
+                                  replicates=repeats, floor=shows_floor))
     return tables
 
 
