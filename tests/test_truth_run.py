@@ -122,3 +122,25 @@ def test_a_world_without_truth_files_names_the_missing_file(world, tmp_path):
     cfg = _cfg(world, tmp_path, "data.truth=no_such_folder")
     with pytest.raises(DataError, match="no_such_folder"):
         next(truth_frames(cfg, "test"))
+
+
+def test_the_mechanism_section_renders_from_the_truth_metrics(world, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from dipe.report import mechanism
+    from dipe.truth.run import measure
+
+    cfg = _cfg(world, tmp_path)
+    _snapshot(cfg, 0, _left_index(world))
+    truth = measure(cfg, write=False, progress=False, train_frames=2)
+    test = truth["mechanism"]["test"]
+    table = mechanism.mechanism_markdown(test)
+    assert table.count("\n|") == len(mechanism.PATTERN_LABELS) + 1
+    assert f"{test['frames']} frames" in table
+    sentences = mechanism.mechanism_sentences(test)
+    assert sentences and f"{test['optimum']['background']['median']:.2f}×" in sentences[0]
+    for figure in (mechanism.kept_figure(test), mechanism.optimum_figure(truth["mechanism"]),
+                   mechanism.training_figure(truth["training"])):
+        figure.savefig(tmp_path / "figure.png")
+        assert (tmp_path / "figure.png").stat().st_size > 1000
