@@ -55,19 +55,26 @@ display(Markdown(claims_section(stage.metrics_root / "tables" / "claims.csv",
 from dipe.report import mechanism
 
 truth = stage.truth()
+training = (truth or {}).get("training") or {}
+
+
+def show_figure(name, figure, reason):
+    """Save and show a figure; every figure the stage declares exists, saying why it is empty."""
+    figure = figure if figure is not None else mechanism.unavailable_figure(reason)
+    figure.savefig(stage.figure_path(name), dpi=110)
+    display(Image(filename=str(stage.figure_path(name))))
+
+
+no_truth = "no truth metrics under this profile (python -m dipe truth; synthetic worlds only)"
 if truth is None:
-    print("no truth metrics for this profile (python -m dipe truth; synthetic profiles only)")
+    print(no_truth)
 else:
     test = truth["mechanism"]["test"]
     display(Markdown(mechanism.mechanism_markdown(test)))
     for sentence in mechanism.mechanism_sentences(test):
         print(sentence)
-    figure = mechanism.optimum_figure(truth["mechanism"])
-    figure.savefig(stage.figure_path("mechanism_optimum.png"), dpi=110)
-    display(Image(filename=str(stage.figure_path("mechanism_optimum.png"))))
-    figure = mechanism.kept_figure(test)
-    figure.savefig(stage.figure_path("mechanism_kept.png"), dpi=110)
-    display(Image(filename=str(stage.figure_path("mechanism_kept.png"))))
+show_figure("mechanism_optimum.png", truth and mechanism.optimum_figure(truth["mechanism"]), no_truth)
+show_figure("mechanism_kept.png", truth and mechanism.kept_figure(truth["mechanism"]["test"]), no_truth)
 
 # %% [markdown]
 # ## Fig. 3 by motion pattern
@@ -76,19 +83,11 @@ else:
 # pattern's pairs above the outlier band's upper bound before training, early and at the end.
 
 # %%
-if truth is not None and truth.get("training"):
-    figure = mechanism.training_figure(truth["training"])
-    figure.savefig(stage.figure_path("fig3_by_pattern.png"), dpi=110)
-    display(Image(filename=str(stage.figure_path("fig3_by_pattern.png"))))
-    print("sample:", truth["training"]["sample"]["name"])
-else:
-    print("no snapshots of the dipe run under this profile yet")
-
-# %% [markdown]
-# ## Validation curves
-
-# %%
-show_curves(stage, ["IV"])
+if training.get("snapshots"):
+    print("sample:", training["sample"]["name"])
+show_figure("fig3_by_pattern.png",
+            mechanism.training_figure(training) if training.get("snapshots") else None,
+            training.get("reason") or "no snapshots of the dipe run under this profile yet")
 
 # %% [markdown]
 # ## Table IV (pixel amounts per region: the paper's and ours)

@@ -33,7 +33,8 @@ VARIANTS = ["dipe", "baseline2", "monodepth2_m", "benchmark_dipe", "odom_dipe_2"
 TABLES = ["table_1", "table_2", "table_3", "table_4", "table_5", "table_6", "table_f_sweep"]
 FIGURES = ["fig3_error_distribution.png", "fig4_qualitative_eigen.png",
            "fig5_qualitative_moving.png", "fig7_qualitative_cityscapes.png",
-           "data_contact_sheet.png"]
+           "data_contact_sheet.png", "mechanism_optimum.png", "mechanism_kept.png",
+           "fig3_by_pattern.png"]
 NEW_VARIANT = "dipe_f0750"
 
 
@@ -104,8 +105,12 @@ def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
                      for p in (smoke_repo / "results" / "metrics").rglob("*.json"))
     params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     expected = sorted([f"{p}/{v}.json" for p, vs in params["pipeline"]["evaluate"].items()
-                       for v in vs] + ["data/smoke.json"])
+                       for v in vs] + ["data/smoke.json", "truth/smoke.json"])
     assert metrics == expected
+    truth = json.loads((smoke_repo / "results" / "metrics" / "truth" / "smoke.json").read_text())
+    assert truth["mechanism"]["test"]["frames"] > 0 and truth["training"]["snapshots"] is not None
+    claims = (smoke_repo / "results" / "tables" / "claims.md").read_text()
+    assert "# Claims scorecard (profile `smoke`)" in claims and "**" in claims
 
 
 def test_every_table_has_reproduced_and_reported_values(smoke_repo):

@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 __all__ = ["PATTERN_LABELS", "MASK_LABELS", "mechanism_markdown", "mechanism_sentences",
-           "kept_figure", "optimum_figure", "training_figure"]
+           "kept_figure", "optimum_figure", "training_figure", "unavailable_figure"]
 
 PATTERN_LABELS: dict[str, str] = {
     "background": "background", "dynamic": "dynamic", "similar": "similarly moving",
@@ -126,6 +126,9 @@ def optimum_figure(summaries: Mapping[str, Mapping[str, Any]]):
     ax.set_yscale("log")
     grid = next(iter(summaries.values()))["scale_grid"]
     ax.set_ylim(grid["low"] * 0.9, grid["high"] * 1.1)
+    ticks = [t for t in (0.25, 0.5, 1.0, 2.0, 4.0) if grid["low"] <= t <= grid["high"]]
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.minorticks_off()
     ax.set_xticks(range(len(patterns)), [PATTERN_LABELS[p] for p in patterns], rotation=20)
     ax.set_ylabel("s* (depth scale)")
     ax.set_title("The depth the photometric error asks for (1 = the true depth)")
@@ -148,6 +151,15 @@ def training_figure(training: Mapping[str, Any],
     ax.set_xlabel("epoch")
     ax.set_ylabel("share above μ + uσ")
     ax.set_ylim(0, 1)
-    ax.set_title("Fig. 3's sample by motion pattern: pairs the band drops as too large")
+    ax.set_title("Fig. 3's sample: pairs above the band, by pattern")
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    return fig
+
+
+def unavailable_figure(reason: str):
+    """A figure that says why the measurement it stands for is not there (so every figure the
+    pipeline declares exists under every profile)."""
+    fig, ax = _figure(6.0, 1.2)
+    ax.axis("off")
+    ax.text(0.5, 0.5, reason, ha="center", va="center", wrap=True)
     return fig
