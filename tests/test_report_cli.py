@@ -42,7 +42,9 @@ def test_report_renders_every_table_and_fig3(tmp_path, capsys):
     assert main(["report", "--params", str(params), "--profile", "smoke"]) == 0
     tables = tmp_path / "results" / "tables"
     assert sorted(p.name for p in tables.iterdir()) == sorted(
-        f"table_{n}.{ext}" for n in [*range(1, 7), "f_sweep"] for ext in ("md", "csv", "tex"))
+        [f"table_{n}.{ext}" for n in [*range(1, 7), "f_sweep"] for ext in ("md", "csv", "tex")]
+        + [f"variants_{p}.{ext}" for p in ("eigen", "benchmark", "regions", "odometry", "cityscapes")
+           for ext in ("md", "csv")])
     table1 = (tables / "table_1.md").read_text()
     assert "| 0.234 (0.200–0.250) |" in table1
     assert "Reproduced under the `smoke` profile on the embedded synthetic world" in table1
@@ -56,7 +58,8 @@ def test_report_without_snapshots_says_so(tmp_path, capsys):
     params = _setup(tmp_path)
     assert main(["report", "--params", str(params), "--profile", "smoke", "--tables", "I", "V"]) == 0
     assert sorted(p.name for p in (tmp_path / "results" / "tables").iterdir()) == [
-        "table_1.csv", "table_1.md", "table_1.tex", "table_5.csv", "table_5.md", "table_5.tex"]
+        "table_1.csv", "table_1.md", "table_1.tex", "table_5.csv", "table_5.md", "table_5.tex",
+        "variants_eigen.csv", "variants_eigen.md", "variants_odometry.csv", "variants_odometry.md"]
     assert "Fig. 3 skipped: no snapshots" in capsys.readouterr().out
     assert not (tmp_path / "results" / "figures").exists()
 

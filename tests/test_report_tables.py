@@ -171,8 +171,15 @@ def test_table_i_puts_the_reproduced_value_beside_the_papers(tmp_path, paper):
     m2 = next(i for i, ln in enumerate(lines) if "ours: `monodepth2_m`" in ln)
     assert lines[m2].split("|")[abs_rel].strip() == DASH  # Monodepth2 (M): no metrics
     assert lines[m2 + 1].split("|")[abs_rel].strip() == "0.115"
-    eigen = next(ln for ln in lines if ln.startswith("| Eigen et al."))
-    assert "reported only" in eigen and eigen.split("|")[abs_rel].strip() == "0.203"
+    # other methods: a short table of their own below ours, without the "Row" column
+    text = render_markdown(table)
+    ours_block, others_block = text.split("Other methods, as the paper reports them (not reproduced):")
+    assert "Eigen et al." not in ours_block and "`dipe`" not in others_block
+    others = [ln for ln in others_block.splitlines() if ln.startswith("|")]
+    assert others[0].split("|")[1:4] == [" Method ", " Train ", " Resolution "]
+    eigen = next(ln for ln in others if ln.startswith("| Eigen et al."))
+    assert eigen.split("|")[others[0].split("|").index(" Abs Rel ↓ ")].strip() == "0.203"
+    assert len(others) == 2 + sum(1 for r in table.rows if r.variant is None)
 
 
 def test_missing_metrics_never_crash_nor_invent(tmp_path, paper):
@@ -288,12 +295,16 @@ def test_notes_and_markers(paper):
 @pytest.mark.parametrize("table_id", ["I", "II", "III", "IV", "V", "VI", "f_sweep"])
 def test_markdown_rows_have_the_headers_width(paper, table_id):
     table = build_table(paper.table(table_id), {v: eigen_json(v) for v in paper.table(table_id).variants()[:1]})
-    lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
-    widths = {len(re.findall(r"(?<!\\)\|", ln)) for ln in lines}
-    assert len(widths) == 1
+    blocks = render_markdown(table).split("Other methods, as the paper reports them")
+    ours = [ln for ln in blocks[0].splitlines() if ln.startswith("|")]
+    others = [ln for ln in blocks[1].splitlines() if ln.startswith("|")] if len(blocks) > 1 else []
+    for lines in (ours, others):
+        assert len({len(re.findall(r"(?<!\\)\|", ln)) for ln in lines}) <= 1
     paper_lines = sum(1 for r in table.rows if r.variant is not None
                       and any(c.paper is not None for c in r.cells.values()))
-    assert len(lines) == 2 + len(table.rows) + paper_lines
+    mapped = sum(1 for r in table.rows if r.variant is not None)
+    assert len(ours) == 2 + mapped + paper_lines
+    assert len(others) == (2 + len(table.rows) - mapped if len(table.rows) > mapped else 0)
 
 
 def test_write_tables_writes_each_file_atomically(tmp_path, paper):
@@ -418,3 +429,89 @@ def test_findings_compare_the_seed_spread(paper):
     text = compare_rows(table, "dipe", "baseline2")
     verdict = "exceeds" if abs(mean_a - mean_b) > std else "does not exceed"
     assert f"the difference of the means, {abs(mean_a - mean_b):.3f}, {verdict}" in text
+
+
+# ------------------------------------------------------------------------------------------
+# Notes that say what the numbers are, and failed trainings flagged
+# ------------------------------------------------------------------------------------------
+def test_notes_name_what_the_bootstrap_resampled(paper):
+    odometry = odometry_json("odom_dipe_5")
+    odometry["bootstrap"] = {"confidence": 0.95, "resampled": "snippets", "samples": 30, "seed": 0}
+    text = render_markdown(build_table(paper.table("V"), {"odom_dipe_5": odometry}))
+    assert "interval of the mean, over the test snippets" in text
+    assert "test images" not in text and "null" not in text
+    assert "- for ORB-SLAM" in text
+    eigen = eigen_json("dipe")
+    eigen["bootstrap"] = {"confidence": 0.95, "resampled": "images", "samples": 30, "seed": 0}
+    assert "95 % bootstrap interval over the test images" in render_markdown(
+        build_table(paper.table("I"), {"dipe": eigen}))
+    # no metrics file says what was resampled: the note does not guess
+    assert "bootstrap interval)" in render_markdown(build_table(paper.table("I"), {}))
+
+
+def test_table_ii_notes_explain_only_the_columns_it_shows(paper):
+    table = build_table(paper.table("II"), {})
+    header, _ = table_grid(table)
+    text = render_markdown(table)
+    assert "iRMSE log" not in text and "iRMSE ↓" in header
+
+
+def test_table_vi_objects_note_names_the_ids_and_the_class_left_out(tmp_path, paper):
+    data = regions_json("cs_dipe")
+    data["regions"] = {"background": data["regions"]["background"],
+                       "objects": data["regions"]["dynamic"]}
+    data.update(protocol="cityscapes", object_label_ids=list(range(24, 33)),
+                object_label_ids_from="the authors' released code (24-32)")
+    write_metrics(tmp_path, "cityscapes", "cs_dipe", data)
+    text = render_markdown(build_tables(tmp_path, paper, table_ids=["VI"])[0])
+    assert "labelIds 24–32 (person, rider, car, truck, bus, caravan, trailer, train, motorcycle)" in text
+    assert "Bicycle (33) is not among them" in text and "23 < id < 33" in text
+    # the paper's list (24-33): nothing left out, nothing said about it
+    data.update(object_label_ids=list(range(24, 34)), object_label_ids_from="the paper's text (24-33)")
+    write_metrics(tmp_path, "cityscapes", "cs_dipe", data)
+    text = render_markdown(build_tables(tmp_path, paper, table_ids=["VI"])[0])
+    assert "labelIds 24–33" in text and "not among them" not in text
+
+
+def test_a_failed_training_is_flagged_in_its_row_and_the_rule_is_stated(tmp_path, paper):
+    import csv
+    import io
+
+    from dipe.report.runs import FAILED, LEARNED, NOT_CHECKED, check_done, check_run
+
+    failed = check_done("monodepth2_m", {"initial_val": {"abs_rel": 0.565}, "final_val": {"abs_rel": 0.548}})
+    learned = check_done("dipe", {"initial_val": {"abs_rel": 0.50}, "final_val": {"abs_rel": 0.30}})
+    assert (failed.status, learned.status) == (FAILED, LEARNED)
+    assert check_run("dorn", tmp_path / "no_run").status == NOT_CHECKED
+    checks = {"dipe": learned, "monodepth2_m": failed, "dorn": check_run("dorn", tmp_path / "no_run")}
+    table = build_table(paper.table("I"), {"dipe": eigen_json("dipe"), "monodepth2_m": eigen_json("m", 1)},
+                        run_checks=checks)
+    text = render_markdown(table)
+    m2 = next(ln for ln in text.splitlines() if "ours: `monodepth2_m`" in ln)
+    assert "⚠ failed training" in m2
+    assert "⚠" not in next(ln for ln in text.splitlines() if "ours: `dipe`" in ln)
+    assert "`monodepth2_m` failed to train: validation abs rel 0.565 before training, 0.548 at the end" in text
+    assert "not at least 10 % below its value before training" in text
+    assert "1 of 2 checked runs learned" in text and "not checked: 1 run (no done.json here)" in text
+    rows = {r["variant"]: r for r in csv.DictReader(io.StringIO(render_csv(table))) if r["source"] == "ours"}
+    assert rows["monodepth2_m"]["training"] == FAILED and rows["dorn"]["training"] == NOT_CHECKED
+    # without checks the table says nothing about training
+    assert "Training check" not in render_markdown(build_table(paper.table("I"), {}))
+
+
+def test_run_check_rule_by_hand(tmp_path):
+    from dipe.io import atomic_write_json
+    from dipe.report.runs import FAILED, LEARNED, NOT_CHECKED, check_done, check_run
+
+    def status(initial, final):
+        return check_done("v", {"initial_val": {"abs_rel": initial}, "final_val": {"abs_rel": final}}).status
+
+    assert status(0.50, 0.449) == LEARNED      # more than 10 % lower
+    assert status(0.50, 0.451) == FAILED       # less than 10 % lower
+    assert status(0.50, 0.60) == FAILED        # worse than before
+    assert status(0.50, float("nan")) == FAILED  # diverged
+    assert check_done("v", {"initial_val": {"loss": 0.2}, "final_val": {"loss": 0.1}}).status == NOT_CHECKED
+    atomic_write_json(tmp_path / "done.json", {"initial_val": {"abs_rel": 0.5}, "final_val": {"abs_rel": 0.2}})
+    assert check_run("v", tmp_path).status == LEARNED
+    (tmp_path / "done.json").write_text("{not json")
+    assert "unreadable" in check_run("v", tmp_path).reason

@@ -5,21 +5,27 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
-from dipe.config import list_variants, load_config, load_params, pipeline_replicates, variant_train_by_profile
-from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
+from dipe.config import (list_variants, load_config, load_params, pipeline_evaluations,
+                         pipeline_replicates, pipeline_training, variant_train_by_profile)
 from dipe.report.paper import load_paper_numbers, unknown_variants
-from dipe.report.render import write_tables
-from dipe.report.tables import build_tables
+from dipe.report.runs import RunCheck, check_runs
 
-__all__ = ["add_arguments", "main", "variant_labels", "profile_note", "training_notes"]
+__all__ = ["add_arguments", "main", "variant_labels", "profile_note", "training_notes",
+           "run_checks"]
+
+WHAT = ("tables", "readme", "performance")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from dipe.cli import add_common
 
     add_common(parser, variant=False)
+    parser.add_argument("what", nargs="?", choices=WHAT, default="tables",
+                        help="tables: every table and Fig. 3 from results/ (the default); readme: "
+                             "rewrite README.md's generated blocks from results/tables/; "
+                             "performance: docs/performance.md from results/benchmarks/*.json")
     parser.add_argument("--tables", nargs="*", default=None, metavar="ID",
                         help="tables to render (I II III IV V VI f_sweep; default: all)")
     parser.add_argument("--fig3-variant", default="dipe",
@@ -56,7 +62,42 @@ def training_notes(params: Mapping[str, Any], profile: str) -> dict[str, str]:
     return notes
 
 
+def run_checks(params: Mapping[str, Any], profile: str | None, params_path: str | Path,
+               overrides: Sequence[str] = ()) -> dict[str, RunCheck]:
+    """variant -> whether its training learned (:mod:`dipe.report.runs`), for every variant of
+    ``pipeline.train``, from its run folder under ``profile``."""
+    return check_runs({v: load_config(v, profile, list(overrides), params_path).run_dir
+                       for v in pipeline_training(params)})
+
+
+def _readme(args: argparse.Namespace) -> int:
+    from dipe.report.readme import update_readme
+
+    root = Path(args.params).resolve().parent
+    changed = update_readme(root / "README.md", root / "results")
+    print(f"{'rewrote' if changed else 'up to date:'} {root / 'README.md'}")
+    return 0
+
+
+def _performance(args: argparse.Namespace) -> int:
+    from dipe.report.performance import write_performance
+
+    root = Path(args.params).resolve().parent
+    path = write_performance(root / "results" / "benchmarks", root / "docs" / "performance.md")
+    print(f"wrote {path}")
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
+    if args.what == "readme":
+        return _readme(args)
+    if args.what == "performance":
+        return _performance(args)
+    from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
+    from dipe.report.render import write_tables
+    from dipe.report.tables import build_tables
+    from dipe.report.variants import build_variants_table, load_variant_metrics, write_variants_table
+
     params = load_params(args.params)
     cfg = load_config(args.fig3_variant, args.profile, args.overrides, args.params)
     paper = load_paper_numbers()
@@ -64,11 +105,19 @@ def main(args: argparse.Namespace) -> int:
     if unknown:
         print(f"warning: paper rows map to variants not in {args.params}: {', '.join(unknown)} "
               "(their rows show —)")
+    checks = run_checks(params, cfg.profile, args.params, args.overrides)
     tables = build_tables(cfg.results_dir, paper, variant_labels(params), args.tables,
                           notes=[profile_note(cfg.profile, cfg.data.synthetic)],
                           replicates=pipeline_replicates(params),
-                          variant_notes=training_notes(params, cfg.profile))
+                          variant_notes=training_notes(params, cfg.profile), run_checks=checks)
     paths = write_tables(cfg.results_dir, tables)
+    protocols = dict.fromkeys(t.protocol for t in tables)
+    for protocol in protocols:
+        names, files = load_variant_metrics(cfg.results_dir, protocol,
+                                            pipeline_evaluations(params).get(protocol, []))
+        variants = build_variants_table(paper, protocol, params, files, names, variant_labels(params),
+                                        pipeline_replicates(params), checks)
+        paths += write_variants_table(variants, Path(cfg.results_dir) / "tables")
     for path in paths:
         print(f"wrote {path}")
     if not args.no_figures:

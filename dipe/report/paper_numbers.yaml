@@ -82,7 +82,7 @@ tables:
     metrics: [silog, sq_rel, abs_rel, irmse]
     decimals: 2
     columns: [train]
-    legend: "D -- ground-truth depth supervision; M -- monocular; S -- stereo supervision. The header's \"iRMSE log\" is the devkit's iRMSE."
+    legend: "D -- ground-truth depth supervision; M -- monocular; S -- stereo supervision. SILog, sqErrorRel, absErrorRel and iRMSE as the KITTI devkit reports them."
     rows:
       - {group: depth, label: "DHGRL", train: D, values: {silog: 15.47, sq_rel: 4.04, abs_rel: 12.52, irmse: 15.72}}
       - {group: depth, label: "HBC", train: D, values: {silog: 15.18, sq_rel: 3.79, abs_rel: 12.33, irmse: 17.86}}
@@ -228,7 +228,7 @@ tables:
     decimals: 3
     columns: [frames]
     sequences: ["09", "10"]
-    legend: "Average absolute trajectory error and standard deviation, in metres, over 5-frame snippets. # frames: the pose network's input (null: not applicable, printed \"-\")."
+    legend: "Average absolute trajectory error and standard deviation, in metres, over 5-frame snippets. # frames: the pose network's input (- for ORB-SLAM, which has no pose network)."
     rows:
       - {group: slam, label: "ORB-SLAM", frames: null,
          sequences: {"09": {ate_mean: 0.014, ate_std: 0.008}, "10": {ate_mean: 0.012, ate_std: 0.011}}}
@@ -262,7 +262,7 @@ tables:
     protocol: cityscapes
     metrics: [abs_rel, sq_rel, rmse, rmse_log, a1, a2, a3]
     decimals: 3
-    legend: "All methods are trained with monocular videos. Baseline II is the one of Table III, i.e. DiPE without its two contributions. Objects: person, rider, car, truck, bus, caravan, trailer, train, motorcycle, bicycle."
+    legend: "All methods are trained with monocular videos. Baseline II is the one of Table III, i.e. DiPE without its two contributions. The paper's text lists the objects as person, rider, car, truck, bus, caravan, trailer, train, motorcycle and bicycle; which labelIds our rows count is in the note above."
     regions:
       - {name: background, label: "Background", pixels_k: 531093, percent: 88.57}
       - {name: objects, label: "Objects", pixels_k: 68510, percent: 11.43}

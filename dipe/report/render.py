@@ -6,7 +6,10 @@ paper's, so that ours-vs-paper reads down a column::
     | Method      | Row                    | Abs Rel ↓           |
     | DiPE (Ours) | ours: `dipe` DiPE      | 0.234 (0.200–0.250) |
     |             | paper                  | 0.112               |
-    | Eigen et al.| paper (reported only)  | 0.203               |
+
+In Markdown the rows of other methods (the paper's reported numbers only) follow in a second,
+short table below ours; LaTeX keeps the paper's order in one table, and the CSV has every row.
+A row whose training failed (:mod:`dipe.report.runs`) says so after its label.
 
 Ours is ``value (95 % interval)``, followed by ``; mean ± std over N seeds`` where the variant
 has seed replicates (params.yaml ``pipeline.replicates``); Table V's is ``mean ± std (interval of
@@ -85,11 +88,15 @@ def _header(table: Table, metric: str) -> str:
     return METRIC_HEADERS.get(metric, metric)
 
 
+FAILED_MARK = "⚠ failed training"
+
+
 def _ours_label(row: TableRow) -> str:
     label = f"ours: `{row.variant}`"
     if row.variant_label and row.variant_label != row.variant:
         label += f" {row.variant_label}"
-    return label + (" (no metrics)" if row.status == "missing" else "")
+    label += " (no metrics)" if row.status == "missing" else ""
+    return label + (f" {FAILED_MARK}" if row.failed else "")
 
 
 def _region_text(region: RegionInfo) -> str:
@@ -128,16 +135,24 @@ def _has_paper_values(table: Table, row: TableRow) -> bool:
     return any(c.paper is not None for c in row.cells.values())
 
 
-def table_grid(table: Table) -> tuple[list[str], list[list[str]]]:
-    """(header, rows) of text cells: ours and the paper's on separate lines (module docstring)."""
+def _value_headers(table: Table) -> list[str]:
+    return ([f"Seq. {s} ATE (m)" for s in table.sequences] if table.sequences
+            else [_header(table, m) for m in table.metrics])
+
+
+def table_grid(table: Table, paper_only: bool | None = None) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of text cells: ours and the paper's on separate lines (module docstring).
+    ``paper_only``: None every row in the paper's order; False without the rows of other methods;
+    True only those."""
     header = (["Region"] if table.regions else []) + ["Method", "Row"]
     header += [_COLUMN_HEADERS.get(c, c) for c in table.columns]
-    header += ([f"Seq. {s} ATE (m)" for s in table.sequences] if table.sequences
-               else [_header(table, m) for m in table.metrics])
+    header += _value_headers(table)
     region_info = {r.name: r for r in table.regions}
     seen: set[str | None] = set()
     rows: list[list[str]] = []
     for row in table.rows:
+        if paper_only is not None and (row.variant is None) != paper_only:
+            continue
         lead: list[str] = []
         if table.regions:
             first = row.region not in seen
@@ -157,9 +172,20 @@ def table_grid(table: Table) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
+def _interval_text(table: Table) -> str:
+    """What our cells are, with what the bootstrap resampled (the metrics files say)."""
+    unit = table.resampled
+    if table.sequences:
+        over = f", over the test {unit}" if unit else ""
+        return ("Our rows: ATE mean ± std over the test snippets (95 % bootstrap interval of the "
+                f"mean{over})")
+    over = f" over the test {unit}" if unit else ""
+    return f"Our rows: value (95 % bootstrap interval{over})"
+
+
 def _notes(table: Table) -> list[str]:
     seeds = any(c.seed_mean is not None for r in table.rows for c in r.cells.values())
-    lines = [f"Our rows: value (95 % bootstrap interval over test images)"
+    lines = [_interval_text(table)
              + ("; mean ± std over the seeds where a variant was trained with several" if seeds
                 else "")
              + f"; {DASH} where not available. "
@@ -179,12 +205,27 @@ def _md_escape(text: str) -> str:
     return text.replace("|", "\\|")
 
 
+def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return lines + ["| " + " | ".join(_md_escape(c) for c in row) + " |" for row in rows]
+
+
+def _other_methods(table: Table) -> list[str]:
+    """The rows of other methods as a short Markdown table (no "Row" column: all are the
+    paper's reported numbers), or nothing where the table has none."""
+    header, rows = table_grid(table, paper_only=True)
+    if not rows:
+        return []
+    drop = header.index("Row")
+    return (["", "Other methods, as the paper reports them (not reproduced):", ""]
+            + _md_table(header[:drop] + header[drop + 1:], [r[:drop] + r[drop + 1:] for r in rows]))
+
+
 def render_markdown(table: Table) -> str:
-    """The table as Markdown: a title, the grid, and notes (cell format, missing metrics)."""
-    header, rows = table_grid(table)
-    lines = [f"# {table.title}", "", "| " + " | ".join(header) + " |",
-             "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(_md_escape(c) for c in row) + " |" for row in rows]
+    """The table as Markdown: a title, the grid of our rows (each with the paper's value below
+    it), the other methods' reported rows in a short table of their own, and notes."""
+    header, rows = table_grid(table, paper_only=False)
+    lines = [f"# {table.title}", ""] + _md_table(header, rows) + _other_methods(table)
     lines.append("")
     lines += [f"{note}\n" for note in _notes(table)]
     return "\n".join(lines).rstrip("\n") + "\n"
@@ -192,15 +233,18 @@ def render_markdown(table: Table) -> str:
 
 def render_csv(table: Table) -> str:
     """One line per row and source (``ours`` / ``paper``), full precision, empty where absent;
-    columns: table, region, method, source, variant, then ``<key>, <key>_lo, <key>_hi`` for every
-    value (Table V's keys are ``<sequence>/<metric>``)."""
+    columns: table, region, method, source, variant, then ``<key>, <key>_lo, <key>_hi`` and the
+    seed statistics for every value (Table V's keys are ``<sequence>/<metric>``), and last
+    ``training`` (an ``ours`` line's run check: learned, failed, not checked; empty where none
+    was made)."""
     keys = ([f"{s}/{m}" for s in table.sequences for m in table.metrics] if table.sequences
             else list(table.metrics))
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["table", "region", "method", "source", "variant", *table.columns]
                     + [f"{k}{suffix}" for k in keys
-                       for suffix in ("", "_lo", "_hi", "_seed_mean", "_seed_std", "_seeds")])
+                       for suffix in ("", "_lo", "_hi", "_seed_mean", "_seed_std", "_seeds")]
+                    + ["training"])
 
     def num(value: float | None) -> str:
         return "" if value is None else repr(float(value))
@@ -216,12 +260,13 @@ def render_csv(table: Table) -> str:
                 lo, hi = cell.interval if cell.interval is not None else (None, None)
                 values += [num(cell.reproduced), num(lo), num(hi), num(cell.seed_mean),
                            num(cell.seed_std), str(cell.seed_count) if cell.seed_count else ""]
-            writer.writerow(base + ["ours", row.variant] + columns + values)
+            check = row.check.status if row.check is not None else ""
+            writer.writerow(base + ["ours", row.variant] + columns + values + [check])
         if _has_paper_values(table, row):
             values = []
             for k in keys:
                 values += [num(row.cells[k].paper), "", "", "", "", ""]
-            writer.writerow(base + ["paper", row.variant or ""] + columns + values)
+            writer.writerow(base + ["paper", row.variant or ""] + columns + values + [""])
     return out.getvalue()
 
 

@@ -8,16 +8,21 @@ params.yaml, beside it).
 
 from __future__ import annotations
 
+import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from dipe.config import find_repo_root, load_config, load_params, pipeline_replicates
-from dipe.report.cli import profile_note, training_notes, variant_labels
+from dipe.config import (find_repo_root, load_config, load_params, pipeline_evaluations,
+                         pipeline_replicates)
+from dipe.report.cli import profile_note, run_checks, training_notes, variant_labels
 from dipe.report.paper import load_paper_numbers
 from dipe.report.render import render_markdown, write_table
+from dipe.report.runs import RunCheck
 from dipe.report.tables import Table, build_tables
+from dipe.report.variants import (VariantsTable, build_variants_table, load_variant_metrics,
+                                  render_variants_markdown, write_variants_table)
 
 __all__ = ["Stage", "open_stage"]
 
@@ -44,18 +49,40 @@ class Stage:
     def labels(self) -> dict[str, str]:
         return variant_labels(self.params)
 
+    def run_checks(self) -> dict[str, RunCheck]:
+        """variant -> whether its training learned, from the run folders present here."""
+        return run_checks(self.params, self.profile, self.params_path)
+
     def tables(self, table_ids: Sequence[str]) -> list[Table]:
         """Build the tables from the metrics and write each as md/csv/tex under results/tables."""
         tables = build_tables(self.metrics_root, load_paper_numbers(), self.labels(), table_ids,
                               notes=[profile_note(self.profile, self.synthetic)],
                               replicates=pipeline_replicates(self.params),
-                              variant_notes=training_notes(self.params, self.profile))
+                              variant_notes=training_notes(self.params, self.profile),
+                              run_checks=self.run_checks())
         for table in tables:
             write_table(table, self.results / "tables")
         return tables
 
-    def markdown(self, table: Table) -> str:
+    def variants(self, protocol: str) -> VariantsTable:
+        """The variants evaluated under ``protocol`` that no paper row maps, beside the base
+        row, written to ``results/tables/variants_<protocol>.{md,csv}``."""
+        names, files = load_variant_metrics(self.metrics_root, protocol,
+                                            pipeline_evaluations(self.params).get(protocol, []))
+        table = build_variants_table(load_paper_numbers(), protocol, self.params, files, names,
+                                     self.labels(), pipeline_replicates(self.params),
+                                     self.run_checks())
+        write_variants_table(table, self.results / "tables")
+        return table
+
+    def markdown(self, table: Table | VariantsTable) -> str:
+        if isinstance(table, VariantsTable):
+            return render_variants_markdown(table)
         return render_markdown(table)
+
+    def relative(self, path: str | Path) -> str:
+        """``path`` relative to the repository (what the notebooks print: no checkout path)."""
+        return os.path.relpath(Path(path), self.root)
 
     def table_variants(self, table_ids: Sequence[str]) -> tuple[list[str], list[str]]:
         """The variants reproducing rows of these tables (paper_numbers.yaml), in table order:

@@ -16,6 +16,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from dipe.report.paper import PaperNumbers, PaperRow, PaperTable, load_paper_numbers
 from dipe.report.results import (MetricsFile, load_protocol, metric_interval, metric_value,
                                  region_amount, region_percent)
+from dipe.report.runs import RunCheck, check_notes
 
 __all__ = [
     "Cell",
@@ -76,6 +77,11 @@ class TableRow:
     cells: Mapping[str, Cell]
     note: str | None = None
     dagger: bool = False  # the paper's †: newer results from the respective implementation
+    check: RunCheck | None = None  # whether the variant's training learned (dipe.report.runs)
+
+    @property
+    def failed(self) -> bool:
+        return self.check is not None and self.check.failed
 
 
 @dataclass(frozen=True)
@@ -104,6 +110,7 @@ class Table:
     sequences: tuple[str, ...] = ()
     missing: tuple[str, ...] = ()  # "path (problem)" of every metrics file that was not there
     notes: tuple[str, ...] = field(default_factory=tuple)
+    resampled: str | None = None  # what the bootstrap resampled (the metrics files' "bootstrap")
 
     def row(self, label: str | None = None, variant: str | None = None,
             region: str | None = None) -> TableRow:
@@ -178,7 +185,8 @@ def _row_status(variant: str | None, data: Mapping[str, Any] | None,
 
 def _build_rows(table: PaperTable, files: Mapping[str, MetricsFile],
                 repeat_files: Mapping[str, Sequence[MetricsFile]], labels: Mapping[str, str],
-                include_paper_only: bool) -> list[TableRow]:
+                include_paper_only: bool,
+                run_checks: Mapping[str, RunCheck] | None = None) -> list[TableRow]:
     rows: list[TableRow] = []
     for printed in _paper_rows(table):
         first = printed[0]
@@ -192,7 +200,8 @@ def _build_rows(table: PaperTable, files: Mapping[str, MetricsFile],
             variant_label=labels.get(variant, variant) if variant else "",
             status=_row_status(variant, data, cells), group=first.group, region=first.region,
             columns={c: first.extra.get(c) for c in table.columns}, cells=cells,
-            note=first.note, dagger=bool(first.extra.get("dagger", False))))
+            note=first.note, dagger=bool(first.extra.get("dagger", False)),
+            check=(run_checks or {}).get(variant) if variant else None))
     return rows
 
 
@@ -253,6 +262,14 @@ def _profile_warning(files: Mapping[str, MetricsFile]) -> list[str]:
             + ", ".join(f"`{p}`" for p in profiles) + "); their rows are not comparable."]
 
 
+def _resampled(files: Iterable[MetricsFile]) -> str | None:
+    """What the metrics files' bootstrap resampled ("images", "snippets"), if they agree."""
+    found = {str(f.data["bootstrap"]["resampled"]) for f in files
+             if f.data is not None and isinstance(f.data.get("bootstrap"), Mapping)
+             and f.data["bootstrap"].get("resampled")}
+    return found.pop() if len(found) == 1 else None
+
+
 def _title(table: PaperTable) -> str:
     name = f"Table {table.id}" if table.id in _ROMAN_TO_NUMBER else table.id.replace("_", " ")
     return name + (f": {table.caption}" if table.caption else "")
@@ -261,26 +278,33 @@ def _title(table: PaperTable) -> str:
 def build_table(table: PaperTable, metrics: Mapping[str, Any],
                 labels: Mapping[str, str] | None = None, include_paper_only: bool = True,
                 notes: Sequence[str] = (),
-                replicates: Mapping[str, Sequence[str]] | None = None) -> Table:
+                replicates: Mapping[str, Sequence[str]] | None = None,
+                run_checks: Mapping[str, RunCheck] | None = None) -> Table:
     """Build one table from the paper's rows and the reproduced metrics.
 
     ``metrics``: variant -> MetricsFile | parsed JSON dict | None (a variant absent from the
     mapping counts as missing). ``labels``: variant -> params.yaml label (the honest name of our
     re-implementation). ``include_paper_only``: keep the rows of other methods (paper values only).
     ``replicates``: variant -> the variants repeating it with other seeds (their metrics in
-    ``metrics`` too); their cells get the mean ± std over seeds.
+    ``metrics`` too); their cells get the mean ± std over seeds. ``run_checks``: variant -> its
+    training check (:mod:`dipe.report.runs`); a failed run is flagged in its row, and the notes
+    state the rule and what was checked (None: no check, no note).
     """
     files = {v: _as_metrics_file(v, table.protocol, metrics.get(v)) for v in table.variants()}
     repeat_files = {v: [_as_metrics_file(r, table.protocol, metrics.get(r)) for r in reps]
                     for v, reps in (replicates or {}).items() if v in files}
-    rows = _build_rows(table, files, repeat_files, labels or {}, include_paper_only)
-    all_notes = (*notes, *_profile_warning(files), *((table.legend,) if table.legend else ()))
+    rows = _build_rows(table, files, repeat_files, labels or {}, include_paper_only, run_checks)
+    shown = [*files, *(f.variant for reps in repeat_files.values() for f in reps)]
+    all_notes = (*notes, *_profile_warning(files), *check_notes(shown, run_checks),
+                 *((table.legend,) if table.legend else ()))
     return Table(id=table.id, title=_title(table), protocol=table.protocol,
                  metrics=table.metrics, decimals=table.decimals, columns=table.columns,
                  rows=tuple(rows), regions=tuple(_build_regions(table, files)),
                  sequences=table.sequences,
                  missing=tuple(_missing_notes(table, files, repeat_files, rows)),
-                 notes=tuple(all_notes))
+                 notes=tuple(all_notes),
+                 resampled=_resampled([*files.values(),
+                                       *(f for reps in repeat_files.values() for f in reps)]))
 
 
 # ------------------------------------------------------------------------------------------
@@ -291,10 +315,12 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  table_ids: Iterable[str] | None = None,
                  notes: Sequence[str] = (),
                  replicates: Mapping[str, Sequence[str]] | None = None,
-                 variant_notes: Mapping[str, str] | None = None) -> list[Table]:
+                 variant_notes: Mapping[str, str] | None = None,
+                 run_checks: Mapping[str, RunCheck] | None = None) -> list[Table]:
     """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
-    as in :func:`build_table` (params.yaml's ``pipeline.replicates``); ``variant_notes``:
-    variant -> a note that every table showing it (or one of its replicates) carries."""
+    and ``run_checks`` as in :func:`build_table` (params.yaml's ``pipeline.replicates``);
+    ``variant_notes``: variant -> a note that every table showing it (or one of its replicates)
+    carries."""
     variant_notes = variant_notes or {}
     replicates = replicates or {}
     paper = paper or load_paper_numbers()
@@ -309,24 +335,55 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
         extra = protocol_notes(spec.protocol, [files[v] for v in own])
         extra += [variant_notes[v] for v in dict.fromkeys(shown) if v in variant_notes]
         tables.append(build_table(spec, files, labels, notes=(*notes, *extra),
-                                  replicates=repeats))
+                                  replicates=repeats, run_checks=run_checks))
     return tables
+
+
+# Cityscapes' official labelIds of the classes Table VI's objects may include
+CITYSCAPES_OBJECT_CLASSES = {24: "person", 25: "rider", 26: "car", 27: "truck", 28: "bus",
+                             29: "caravan", 30: "trailer", 31: "train", 32: "motorcycle",
+                             33: "bicycle"}
+
+
+def _id_ranges(ids: Sequence[int]) -> str:
+    """"24–32" for a run of consecutive ids, else the ids listed."""
+    ids = sorted(ids)
+    if len(ids) > 2 and ids == list(range(ids[0], ids[-1] + 1)):
+        return f"{ids[0]}–{ids[-1]}"
+    return ", ".join(str(i) for i in ids)
+
+
+def _objects_note(files: Iterable[MetricsFile]) -> str:
+    groups = sorted({(tuple(f.data["object_label_ids"]), str(f.data.get("object_label_ids_from") or ""))
+                     for f in files if f.data is not None
+                     and isinstance(f.data.get("object_label_ids"), list)})
+    if not groups:
+        return ("Objects: the Cityscapes object labelIds are recorded in the metrics files "
+                "(none available).")
+    parts = []
+    for ids, source in groups:
+        names = ", ".join(CITYSCAPES_OBJECT_CLASSES.get(i, str(i)) for i in ids)
+        text = f"labelIds {_id_ranges(ids)} ({names})" + (f", from {source}" if source else "")
+        left_out = [i for i in CITYSCAPES_OBJECT_CLASSES if i not in ids]
+        if left_out:
+            text += (". " + ", ".join(f"{CITYSCAPES_OBJECT_CLASSES[i].capitalize()} ({i})"
+                                      for i in left_out)
+                     + " is not among them: the authors' released evaluation code tests "
+                     "23 < id < 33, although the paper's text lists bicycle "
+                     "(`evaluate.cityscapes_objects: text` counts it)")
+        parts.append(text)
+    return ("Objects: Cityscapes " + "; ".join(parts) + ", as the evaluation JSON records. "
+            "Background: every other pixel with ground truth.")
 
 
 def protocol_notes(protocol: str, files: Iterable[MetricsFile]) -> list[str]:
     """What a reader must know about where our numbers come from, per protocol: Table II's
     split (ours: ``val_selection_cropped``; the paper's: the server's withheld test set) and
-    Table VI's object classes (the Cityscapes labelIds the evaluation's JSON records)."""
+    Table VI's object classes (the Cityscapes labelIds the evaluation's JSON records, and the
+    classes left out)."""
     if protocol == "benchmark":
         return ["Ours: KITTI depth benchmark `val_selection_cropped` (its test ground truth is "
                 "withheld); the paper's: the benchmark server's test set."]
     if protocol == "cityscapes":
-        ids = sorted({tuple(f.data["object_label_ids"]) for f in files
-                      if f.data is not None and isinstance(f.data.get("object_label_ids"), list)})
-        if not ids:
-            return ["Objects: the Cityscapes object labelIds are recorded in the metrics files "
-                    "(none available)."]
-        text = "; ".join(", ".join(str(i) for i in group) for group in ids)
-        return [f"Objects: Cityscapes labelIds {text} (as the evaluation JSON records); "
-                "background: every other pixel with ground truth."]
+        return [_objects_note(files)]
     return []
