@@ -2,7 +2,8 @@
 
 Each subcommand lives in the module that owns its concern and provides two functions,
 ``add_arguments(parser)`` and ``main(args) -> int``; this file only routes, importing the owner
-lazily so that ``python -m dipe config`` does not pay for torch.
+lazily: ``python -m dipe --help`` imports none of them, ``python -m dipe config`` does not pay
+for torch.
 """
 
 from __future__ import annotations
@@ -10,9 +11,24 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from pathlib import Path
 from typing import Sequence
 
 from dipe.errors import DipeInputError
+
+DESCRIPTION = ("dipe: a reproducible replication of DiPE (Jiang et al., \"Unsupervised Monocular\n"
+               "Depth Perception: Focusing on Moving Objects\", IEEE Sensors Journal).")
+EXAMPLES = """examples:
+  ./run.sh repro                                      the whole pipeline (params.yaml's profile)
+  python -m dipe summary                              the headline numbers from results/
+  python -m dipe config --variant dipe                a variant's resolved settings
+  python -m dipe train --variant dipe --set train.epochs=2
+  python -m dipe evaluate --variant dipe --protocol eigen
+  python -m dipe predict --checkpoint runs/mini/dipe photo.jpg --out depth/
+  python -m dipe report readme                        rewrite README.md's generated blocks
+
+python -m dipe COMMAND --help describes a command's options."""
+FALLBACK_PROFILES = ("smoke", "mini", "paper")
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "config": ("dipe.config.cli", "print the resolved configuration of a variant"),
@@ -24,13 +40,29 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
+    "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
 }
+
+
+def profile_names(params: str | Path = "params.yaml") -> tuple[str, ...]:
+    """The profiles ``params`` defines (read without validation; the standard three where the
+    file is not there or not readable)."""
+    try:
+        import yaml
+
+        names = tuple(str(n) for n in (yaml.safe_load(Path(params).read_text()) or {})["profiles"])
+    except (OSError, KeyError, TypeError, ValueError, ImportError):
+        return FALLBACK_PROFILES
+    return names or FALLBACK_PROFILES
 
 
 def add_common(parser: argparse.ArgumentParser, variant: bool = True) -> None:
     """Options every config-driven subcommand shares."""
     parser.add_argument("--params", default="params.yaml", help="parameters file (default: %(default)s)")
-    parser.add_argument("--profile", default=None, help="profile to use (default: params.yaml's `profile`)")
+    names = profile_names()
+    parser.add_argument("--profile", default=None, metavar="{" + ",".join(names) + "}",
+                        help=f"profile to use, one of {', '.join(names)} (default: params.yaml's "
+                             "`profile`)")
     if variant:
         parser.add_argument("--variant", default="dipe", help="variant name under `variants` (default: %(default)s)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -38,12 +70,14 @@ def add_common(parser: argparse.ArgumentParser, variant: bool = True) -> None:
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The parser; only ``command``'s module is imported (all of them when it is None)."""
-    parser = argparse.ArgumentParser(prog="python -m dipe", description=__doc__.splitlines()[0])
+    """The parser; only ``command``'s module is imported (none when it is None: the top-level
+    help lists the commands from :data:`COMMANDS` alone)."""
+    parser = argparse.ArgumentParser(prog="python -m dipe", description=DESCRIPTION, epilog=EXAMPLES,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module_name, help_text) in COMMANDS.items():
         command_parser = sub.add_parser(name, help=help_text, description=help_text)
-        if command is None or name == command:
+        if name == command:
             module = importlib.import_module(module_name)
             module.add_arguments(command_parser)
             command_parser.set_defaults(_module=module)
@@ -52,8 +86,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    command = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(command if command in COMMANDS else None).parse_args(argv)
+    command = next((a for a in argv if a in COMMANDS), None)
+    args = build_parser(command).parse_args(argv)
     try:
         return int(args._module.main(args) or 0)
     except (DipeInputError, FileNotFoundError) as err:

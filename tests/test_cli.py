@@ -58,3 +58,58 @@ def test_evaluate_on_a_truncated_checkpoint_prints_one_line_and_exits_2(tmp_path
     assert len(lines) == 1 and "Traceback" not in run.stderr
     assert lines[0].startswith(f"error: {best}: cannot read this checkpoint")
     assert lines[0].endswith("python -m dipe train --variant baseline2 --profile smoke --restart")
+
+
+def test_top_level_help_is_fast_describes_each_command_and_gives_examples():
+    import time
+
+    started = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "dipe", "--help"], cwd=REPO,
+                         capture_output=True, text=True, check=True).stdout
+    seconds = time.perf_counter() - started
+    assert seconds < 3.0, f"python -m dipe --help took {seconds:.1f} s (it imports no command)"
+    for name, (_, help_text) in COMMANDS.items():
+        assert any(line.split() and line.split()[0] == name and help_text in line
+                   for line in out.splitlines()), name
+    assert "examples:" in out and "./run.sh repro" in out and '"""' not in out
+    assert max(len(line) for line in out.splitlines()) <= 100
+
+
+def test_help_does_not_import_the_commands():
+    code = ("import sys, contextlib, io\n"
+            "from dipe.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n        main(['--help'])\n    except SystemExit:\n        pass\n"
+            "print(sorted(m for m in sys.modules if m.startswith('dipe.') or m == 'torch'))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                         check=True).stdout
+    assert "torch" not in out and "dipe.train" not in out and "dipe.report" not in out
+
+
+def test_profile_option_lists_the_profiles():
+    from dipe.cli import profile_names
+
+    assert profile_names(REPO / "params.yaml") == ("smoke", "mini", "paper")
+    out = subprocess.run([sys.executable, "-m", "dipe", "config", "--help"], cwd=REPO,
+                         capture_output=True, text=True, check=True).stdout
+    assert "--profile {smoke,mini,paper}" in out
+
+
+def test_summary_fits_80_columns_and_quotes_the_tables(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "dipe", "summary"], cwd=REPO,
+                         capture_output=True, text=True, check=True).stdout
+    assert max(len(line) for line in out.splitlines()) <= 80
+    assert out.splitlines()[0].startswith("Abs rel on the test splits")
+    assert "DiPE w/o outlier masking" in out
+    run = subprocess.run([sys.executable, "-m", "dipe", "summary", "--results", str(tmp_path)],
+                         cwd=REPO, capture_output=True, text=True)
+    assert run.returncode == 2 and "./run.sh repro" in run.stderr
+
+
+def test_predict_without_a_checkpoint_says_how_to_get_one(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "dipe", "predict", "--checkpoint", str(tmp_path / "none"),
+                          str(tmp_path), "--out", str(tmp_path / "out")],
+                         cwd=REPO, capture_output=True, text=True)
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert "./run.sh dvc repro train@dipe" in run.stderr
+    assert "https://github.com/HalleyJiang/DiPE" in run.stderr and "encoder.pth" in run.stderr

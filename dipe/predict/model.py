@@ -84,8 +84,14 @@ def resolve_checkpoint(path: str | Path) -> tuple[str, Path]:
                 return "ours", candidate
         raise CheckpointError(
             f"{path}: no checkpoint here (looked for last.pt, checkpoints/last.pt, and the authors' "
-            "encoder.pth + depth.pth)")
-    raise CheckpointError(f"{path}: no such checkpoint file or folder")
+            "encoder.pth + depth.pth); " + _HOW_TO_GET_ONE)
+    raise CheckpointError(f"{path}: no such checkpoint file or folder; " + _HOW_TO_GET_ONE)
+
+
+_HOW_TO_GET_ONE = ("train one with `./run.sh dvc repro train@dipe` (minutes on the mini profile; "
+                   "it writes runs/mini/dipe/checkpoints/last.pt), or download the authors' released "
+                   "models (linked from https://github.com/HalleyJiang/DiPE, \"Evaluation\") and pass "
+                   "the unpacked folder that holds encoder.pth and depth.pth")
 
 
 def _method(config: dict, path: Path) -> Any:

@@ -1,0 +1,72 @@
+"""README.md's generated blocks: the text between ``<!-- generated:NAME -->`` and
+``<!-- /generated:NAME -->`` is rendered from ``results/tables/`` and nothing else, so the README
+quotes no number by hand. ``python -m dipe report readme`` rewrites the blocks;
+``tests/test_readme.py`` fails when the committed README differs from what the committed results
+render (rerun the command after the pipeline).
+
+Blocks: ``headline`` (:mod:`dipe.report.headline`: DiPE and its main comparisons, ours beside
+the paper's) and ``claims`` (``results/tables/claims.md``, the scorecard of the paper's claims,
+with its title dropped and its headings moved below the README's section).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Callable
+
+from dipe.io import atomic_write_text
+from dipe.report.headline import headline_markdown, load_headline
+
+__all__ = ["BLOCKS", "block_pattern", "render_block", "render_readme", "update_readme",
+           "CLAIMS_FILE", "CLAIMS_MISSING"]
+
+CLAIMS_FILE = "claims.md"
+CLAIMS_MISSING = ("The scorecard of the paper's claims appears here after `./run.sh repro` "
+                  "(`results/tables/claims.md`), followed by `./run.sh python -m dipe report readme`.")
+
+
+def block_pattern() -> re.Pattern[str]:
+    return re.compile(r"(<!-- generated:(?P<name>[a-z_]+) -->\n)(?P<body>.*?)(<!-- /generated:(?P=name) -->)",
+                      re.S)
+
+
+def _headline(results_dir: Path) -> str:
+    return headline_markdown(load_headline(results_dir))
+
+
+def _claims(results_dir: Path) -> str:
+    path = results_dir / "tables" / CLAIMS_FILE
+    if not path.is_file():
+        return CLAIMS_MISSING + "\n"
+    lines = path.read_text().strip("\n").splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    demoted = [("##" + line) if re.match(r"#{1,4} ", line) else line for line in lines]
+    return "\n".join(demoted).strip("\n") + "\n"
+
+
+BLOCKS: dict[str, Callable[[Path], str]] = {"headline": _headline, "claims": _claims}
+
+
+def render_block(name: str, results_dir: str | Path) -> str:
+    if name not in BLOCKS:
+        raise ValueError(f"unknown README block {name!r}; blocks: {', '.join(BLOCKS)}")
+    return BLOCKS[name](Path(results_dir))
+
+
+def render_readme(text: str, results_dir: str | Path) -> str:
+    """``text`` with every generated block's body rendered afresh from ``results_dir``."""
+    return block_pattern().sub(
+        lambda m: m.group(1) + "\n" + render_block(m.group("name"), results_dir) + "\n" + m.group(4),
+        text)
+
+
+def update_readme(readme: str | Path, results_dir: str | Path) -> bool:
+    """Rewrite the README's blocks; True if it changed."""
+    readme = Path(readme)
+    old = readme.read_text()
+    new = render_readme(old, results_dir)
+    if new != old:
+        atomic_write_text(readme, new)
+    return new != old
