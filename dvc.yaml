@@ -252,7 +252,6 @@ stages:
       - notebooks/03_ablations.ipynb
       - dipe/report
       - results/metrics/eigen
-      - results/probes
       - runs/${profile}/dipe/snapshots
     params:
       - profile
@@ -260,6 +259,10 @@ stages:
       - pipeline.replicates
     outs:
       - results/notebooks/03_ablations.ipynb:
+          cache: false
+      - results/tables/variants_eigen.md:
+          cache: false
+      - results/tables/variants_eigen.csv:
           cache: false
       - results/tables/table_3.md:
           cache: false

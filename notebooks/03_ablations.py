@@ -9,12 +9,21 @@
 # ---
 
 # %% [markdown]
-# # Stage 3 — ablations (Table III), the f-sweep and Fig. 3
+# # Stage 3 — the ablations (Table III), the scale factor f and Fig. 3
 #
-# Table III (a) adds weighted multi-scale and outlier masking to Baseline I, (b) to Baseline II;
-# the f-sweep varies DiPE's scale factor f (w_r = f^r). Fig. 3 is the photometric-error
-# distribution of one validation sample before training, early and at the end, with the outlier
-# bounds mu - sigma and mu + 0.5 sigma.
+# **What the paper claims.** DiPE makes two changes to a Monodepth2-style recipe, and Table III
+# credits each with part of the gain on the Eigen split: *weighted multi-scale* (the loss of scale
+# r weighted by f^r) and *outlier masking* (a pixel counts only while its photometric error lies
+# within μ − lσ … μ + uσ of the sample's errors) each lower abs rel when added alone, and DiPE,
+# with both, is the best row, (a) on Baseline I (no masks) and (b) on Baseline II (Monodepth2's
+# masks). The paper chose f = 0.25 among 1.0, 0.5, 0.25 and 0.125 on the validation split (no
+# numbers given; the f-sweep below reproduces it on the test split). Fig. 3 shows why the mask
+# works: the photometric errors of occluded pixels and of objects moving against the camera sit in
+# the upper tail of the distribution, beyond μ + 0.5σ.
+#
+# Below: the two tables (ours beside the paper's), every further variant evaluated on the Eigen
+# split, Fig. 3, then what the numbers show, computed from them. How `mini` trains and why:
+# `docs/mini.md`; the probes behind its recipe: `experiments/README.md`.
 
 # %% tags=["parameters"]
 profile = "smoke"      # smoke | mini | paper
@@ -25,24 +34,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 from dipe.report import findings
-from dipe.report.notebook import show_curves, show_grid, show_replicate_curves, show_tables
+from dipe.report.notebook import (show_curves, show_image, show_replicate_curves, show_tables,
+                                  show_variants)
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
-print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
-
-# %% [markdown]
-# ## Validation curves
-
-# %%
-show_curves(stage, ["III"])
-show_curves(stage, ["f_sweep"])
-
-# %% [markdown]
-# The seed replicates (`pipeline.replicates`): the same variant trained with other seeds.
-
-# %%
-show_replicate_curves(stage)
+print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root)}, "
+      f"writing to {stage.relative(stage.results)}")
 
 # %% [markdown]
 # ## Table III and the f-sweep
@@ -51,7 +49,36 @@ show_replicate_curves(stage)
 tables = show_tables(stage, ["III", "f_sweep"])
 
 # %% [markdown]
+# ## Every other variant evaluated on the Eigen split
+# Variants no row of the paper maps (a new ablation in `params.yaml`, the seed replicates), beside
+# the base row, with their overrides.
+
+# %%
+variants = show_variants(stage, "eigen")
+
+# %% [markdown]
+# ## Fig. 3 — the photometric-error distribution during training
+# One validation sample of the DiPE run before training, early and at the end, with the outlier
+# bounds μ − σ and μ + 0.5σ.
+
+# %%
+from dipe.report.figures import load_snapshots, save_fig3
+
+snapshots = load_snapshots(stage.run_dir("dipe"))
+if snapshots:
+    show_image(save_fig3(snapshots, stage.results))
+    for snap in snapshots:
+        print(f"{snap.label}: mu {snap.mu:.4f}, sigma {snap.sigma:.4f}, "
+              f"kept between {snap.bounds[0]:.4f} and {snap.bounds[1]:.4f}")
+else:
+    print("no snapshots yet: train dipe under this profile first")
+
+# %% [markdown]
 # ## What the numbers show
+# Each sentence is computed from the tables above: the two rows' abs rel, whether the other row's
+# value lies inside the first one's 95 % interval, and, where both rows were trained with several
+# seeds, whether the difference of their seed means exceeds the seed spread. A difference inside
+# either is not a finding.
 
 # %%
 for sentence in [
@@ -60,324 +87,17 @@ for sentence in [
     findings.compare_rows(tables["III"], "dipe", "baseline2_weighted"),
     findings.compare_rows(tables["III"], "dipe", "baseline2_outlier"),
     findings.compare_rows(tables["III"], "dipe", "baseline2_fullres_outlier"),
+    findings.best_row(tables["III"]),
     findings.best_row(tables["f_sweep"]),
 ]:
     print(sentence)
 
 # %% [markdown]
-# ## Fig. 3 — the photometric-error distribution during training
+# ## Validation curves
+# Abs rel on the validation subset during training, for the rows above and the seed replicates
+# (`pipeline.replicates`).
 
 # %%
-from IPython.display import Image, display
-
-from dipe.report.figures import load_snapshots, save_fig3
-
-snapshots = load_snapshots(stage.run_dir("dipe"))
-if snapshots:
-    path = save_fig3(snapshots, stage.results)
-    display(Image(filename=str(path)))
-    for snap in snapshots:
-        print(f"{snap.label}: mu {snap.mu:.4f}, sigma {snap.sigma:.4f}, "
-              f"kept between {snap.bounds[0]:.4f} and {snap.bounds[1]:.4f}")
-else:
-    print("no snapshots yet: train dipe under this profile first")
-
-# %% [markdown]
-# ## How `mini` learns: the probes that chose its recipe (issue 12)
-#
-# Two kinds of probe, both in `results/probes/`, one JSON per probe with its settings.
-# `tools/probe_learning.py` (`u_`, `t_`, `p`) re-implements the loop to measure more every 24
-# steps (validation abs rel on the loop's 40 samples, BatchNorm in eval mode; `data.root` there is
-# a copy of this world's KITTI part, generated by the same code). `tools/probe_trainer.py` (`r_`)
-# runs the pipeline's own trainer (`python -m dipe train`) with `--set` overrides and keeps its
-# validation curve, so its numbers are what a pipeline stage with those settings gives. Names:
-# `u_` the first world, `t_`/`r_` the textured one; `s1`/`s2` the seed; `w24` a 24-step lr
-# warm-up; `ow0` no outlier-mask warm-up; `b2w` "DiPE w/o Ol. m."; `e4` 4 epochs of 24 steps
-# (lr x 0.2 for the last); `c8` 8 epochs of 12 (lr x 0.2 for the last 4); `b2` Baseline II;
-# `w12` a 12-step lr warm-up; `lr15` lr 1.5e-4; `pt600`/`pt1200` the encoder pretrained for 600 /
-# 1200 steps (`pt150`: the pipeline's 150, its own runs); `nojit` no colour jitter; `gn` the gradient
-# norm recorded; `clip025` the gradient norm clipped to 0.25; `ds_sI_dJ` seed I's initial weights
-# with seed J's draws (`train.data_seed`); `c12x12` 12 epochs of 12 steps (lr x 0.2 after
-# step 96); `decpt` the encoder and the depth decoder's levels
-# pretrained together (`pretrain.head: decoder`; `$PRETRAIN` in their settings is the folder that
-# `python -m dipe pretrain --set pretrain.head=decoder` writes); `b4x144` 6 epochs of 24 steps of
-# batch 4 (lr x 0.2 after step 96; the recipe since, on the loop form of Adam that the trainer used
-# before it took the fused one), `b4x120` 6 epochs of 20 (after step 80); `m2s_lrX` Monodepth2-S
-# (stereo) at lr X on the recipe (fused Adam); `b4x288` / `b4x576` the recipe trained 12 / 24
-# epochs of 24 steps (lr x 0.2 after two thirds: steps 192 / 384); `cs_nool` Cityscapes DiPE w/o
-# outlier masking (`cs_nool_s0`: the pipeline's own run). Items 1-13 measured the
-# earlier recipe, 72 steps of batch 8 (6 epochs of 12, lr x 0.2 after step 48). What they found:
-#
-# 1. **The first world's road had no texture a photometric loss could use.** There DiPE's
-#    training loss fell but validation abs rel did not (first panel): the network learned a
-#    "corridor" (near at the sides, far in the middle) and never the ground plane. Resized to
-#    192x64, its road had a median gradient of 2 grey levels and a third of its pixels within 2
-#    levels of their neighbours; the asphalt now has grit and stains at 0.7-6 cycles per metre
-#    (median 7 levels, 7.5 % within 2: `tests/test_synthetic.py`).
-# 2. **lr 1e-4 is far too small for 72 steps** (DiPE moved 0.495 -> 0.485 in an earlier
-#    pipeline run; the depth-supervised row stalled near 0.45 and reached 0.19 in 96 steps at
-#    1e-3). 1e-3 learns fastest on seed 0 and swings or stalls on seed 1, with or without a
-#    learning-rate warm-up (second panel).
-# 3. **The outlier-mask warm-up is not needed** (third panel): at 3e-4, three seeds end at a mean
-#    of 0.355 without it and 0.361 with 24 warm-up steps, so `mini` uses none, as the paper.
-# 4. **3e-4 still swung on one seed in three; 2e-4 does not** (fourth panel, the trainer's own
-#    runs, 3 epochs of 24 steps, lr x 0.2 for the last). The pipeline run at 3e-4 ended at
-#    0.327 / 0.597 / 0.286 on validation for DiPE's seeds 0 / 1 / 2 (0.276 / 0.447 / 0.287 without
-#    outlier masking); at 2e-4 DiPE's seeds end at 0.308 / 0.308 / 0.298 and DiPE w/o Ol. m.'s at
-#    0.349 / 0.313 / 0.333. The swing was chaos, not a bad seed: the probe loop with seed 1 at 3e-4
-#    ended at 0.39 where the trainer's run ended at 0.60.
-# 5. **Where the swings are** (fifth panel): validated every 12 steps, the curves swing while the
-#    rate is high (DiPE seed 0: 0.38 -> 0.50 -> 0.33 between steps 24 and 48) and settle once it
-#    drops; 24 more high-rate steps (`e4`) let two of four runs swing up at step 72 (0.43, 0.58)
-#    before the drop brought them to 0.27-0.30. The recipe therefore validates every 12 steps
-#    (6 epochs of 12) and drops the rate after step 48; the last 24 steps move the curve by a few
-#    per cent (`c8`: 0.332 -> 0.328 -> 0.319 -> 0.312 -> 0.309).
-# 6. **Neither a 12-step lr warm-up nor lr 1.5e-4 removes the swing** (sixth panel, the
-#    committed recipe with one change, compared with the pipeline run of commit e324807 on the
-#    same machine as these probes): with the warm-up, Baseline II seed 0 no longer swings (0.317
-#    at step 72, against 0.365 after a swing to 0.687 in that run), but DiPE seed 0 now swings to
-#    0.607 at step 48 and ends at 0.352 (0.319 in that run), DiPE seed 1 ends at 0.425 (0.327)
-#    and DiPE w/o Ol. m. seed 0 swings to 0.662;
-#    at 1.5e-4 DiPE seed 0 is smooth (0.324) and Baseline II seed 0 swings to 0.555 and ends at
-#    0.487. The swing moves between runs rather than going away, so the recipe stays at 2e-4.
-# 7. **A longer pretraining of the shared encoder is not the lever** (seventh panel: DiPE from
-#    encoders pretrained for 150, 600 and 1200 segmentation steps, `pt150` being the committed
-#    pipeline run's own curves). Four times the pretraining lifts the encoder's validation mean
-#    IoU from 0.353 to 0.465 (pixel accuracy 0.770 -> 0.915; 1200 steps: 0.473, 0.923), yet
-#    DiPE's Eigen test abs rel moves from 0.301 / 0.367 / 0.275 (seeds 0 / 1 / 2, mean 0.314) to
-#    0.275 / 0.364 / 0.283 (mean 0.307), and to 0.292 / 0.371 at 1200 steps
-#    (`results/probes/pretrain_length_eval.json`). Seed 1 ends worst under all three encoders:
-#    here the seed's own draws (the decoders' initial weights, the data order) decide the row
-#    more than the encoder does. `mini` keeps 150 steps (1.5 minutes of the pipeline; 600 would
-#    add about five). Without the colour jitter (`nojit`, in the table only) the validation
-#    curves end at 0.314 and 0.353 (seeds 0 and 1; 0.322 and 0.363 with it) and seed 0 still
-#    swings at step 36.
-# 8. **Clipping the gradient's norm is not the swing remedy** (eighth panel; `gn` the committed
-#    recipe with the gradient's global L2 norm recorded at every step, which leaves the run
-#    bit-identical to the pipeline's; `clip025` that norm clipped to 0.25 before each Adam step,
-#    a patch of `tools/probe_trainer.py --clip-grad-norm`: the trainer does not clip, nor do the
-#    authors). DiPE seed 0's norms are 0.09-0.16 at steps 24-27, then 0.34-0.36 at steps 28, 29
-#    and 31 and 0.46-0.50 at steps 35-37, where its validation swings to 0.52 (median over the
-#    run 0.24; at most 1.05 at step 50, after the rate drop, with no swing). Clipped at 0.25, DiPE's three seeds end lower on validation
-#    (0.285 / 0.336 / 0.270 against 0.322 / 0.363 / 0.296) and on the Eigen test split at
-#    0.272 / 0.328 / 0.304 (mean 0.301, std 0.028) against 0.301 / 0.367 / 0.275 (0.314, 0.047),
-#    background 0.211 / 0.256 / 0.216 against 0.231 / 0.300 / 0.226; but DiPE w/o Ol. m. (0.327 /
-#    0.348 against 0.330 / 0.308) and Baseline II seed 0 (0.410 against 0.386) do not gain, and
-#    both still swing (to 0.554 and 0.635 at step 36). `results/probes/clip_grad_norm_eval.json`.
-# 9. **A seed's initial weights carry more of its end than its draws** (ninth and tenth panels;
-#    `train.data_seed` sets what training draws, i.e. the sample order, flips, colour jitter and
-#    the automask's tie-breaking noise, apart from the initial weights of `train.seed`, here the
-#    decoders' (the encoder is the shared pretrained one); unset, it is `seed`, so `pt150_s*`, the
-#    committed runs, are the matched pairs 0-2). DiPE's validation abs rel at step 72, initial
-#    weights of seed I (rows) with the draws of seed J (columns):
-#
-#    | weights \ draws | 0 | 1 | 2 | 3 | 4 | mean |
-#    |---|---|---|---|---|---|---|
-#    | 0 | 0.322 | 0.357 | 0.311 | 0.321 | - | 0.328 |
-#    | 1 | 0.310 | 0.363 | - | - | - | 0.337 |
-#    | 2 | 0.316 | 0.304 | 0.296 | - | - | 0.305 |
-#    | 3 | 0.427 | - | - | 0.407 | 0.362 | 0.398 |
-#    | 4 | - | - | - | 0.397 | 0.335 | 0.366 |
-#
-#    Seed 2's weights end at 0.296-0.316 under three draws and seed 3's at 0.362-0.427 under
-#    three; the draws move a run by a few hundredths around its weights' level (seed 0's weights:
-#    0.311-0.357 under four). Seed 3's draws are not bad (0.321 with seed 0's weights). The
-#    matched runs of seeds 0-4 end at 0.322 / 0.363 / 0.296 / 0.407 / 0.335 (mean 0.344, std
-#    0.042): the pipeline's three seeds are the luckier ones. Swings come with either kind of
-#    pair (a rise of 0.07-0.13 in the matched 0-3 and in weights 3 with draws 0). `ds_s1_d1`
-#    (`data_seed` set equal to the seed, in the table only) reproduces the pipeline's
-#    `dipe_seed1` curve to every digit. So a shared start for the decoders too, not only the
-#    encoder, is the lever this points to for the seed spread.
-# 10. Rows of one seed share their initial weights and data order, so the rows of a table are
-#    paired comparisons; the spread over seeds is in the tables (mean ± std).
-# 11. **A pretrained decoder is not the shared start either** (eleventh panel, `decpt_s*`):
-#    `pretrain.head: decoder` trains the encoder with the depth network's own U-Net decoder (one
-#    19-class head at full resolution, 150 steps as the pipeline's pretraining; validation pixel
-#    accuracy 0.807, mean IoU 0.347, against 0.770 / 0.353 with the skip head) and writes the
-#    decoder's five levels, which `train.decoder_weights` loads (the disparity heads and the pose
-#    network still start from the seed). DiPE from it ends at 0.331 / 0.744 / 2.32 on validation
-#    (seeds 0 / 1 / 2; the pipeline's start: 0.322 / 0.363 / 0.296): seed 0 as before, seed 1
-#    swings at step 36 and stays, seed 2 never learns. Both failures are in the near band (third table
-#    below): seed 1 puts the road in front of the car at the depth floor (40x too near after median
-#    scaling), seed 2 puts it 7x too far. The decoder's semantic features give the fresh disparity
-#    head a structured but wrong first depth map (step-0 abs rel 1.4-2.7 against 0.49 for the flat
-#    map of a default decoder), and the photometric objective does not bring the near road back
-#    from it in 72 steps.
-# 12. **Where the 72-step runs' error is** (second table below; `tools/probe_depth_bands.py`, the
-#    evaluator's Eigen rules, each band's contribution to the Eigen abs rel, which add up to it;
-#    in brackets the band's median log(pred/gt), below 0 meaning too near). The road and cars
-#    within 8 m (27 % of the pixels) and at 8-15 m (41 %) carry 0.186 of DiPE's 0.301; the band
-#    beyond 30 m (10 %) is put 1.6-2.3x too near in every run, the depth-supervised DORN-style row
-#    too (-0.56), so a short training at 192x64 does not resolve the far scene whatever supervises
-#    it. In every monocular run the network's raw depth at the bottom of the image (the nearest
-#    road) sits within 1.1-1.7x of the depth floor (`min_depth` 0.1; the sigmoid at 0.6-0.9,
-#    where a logit step moves the depth least), and its whole raw range spans only 4-30x. The
-#    depth-supervised row, with ground truth at every valid pixel, ends at 0.276 (no median
-#    scaling) after the same 72 steps: within the monocular runs' 0.265-0.390, and above the 0.20
-#    that issue 12 asks of DiPE.
-# 13. **Twice the steps do not settle every seed** (last panel, `c12x12_s*`: 12 epochs of 12 steps,
-#    lr x 0.2 after step 96, as the recipe's 2 of 3 at the high rate): DiPE seed 0 goes on
-#    falling to 0.277 at step 144 (0.322 at 72; 0.273 -> 0.277 over the last 12 steps), but seed
-#    1 reaches 0.311 at step 96 and then swings at the *low* rate (0.376, 0.328, 0.425, 0.419), to
-#    end above its 72-step 0.363. A longer budget alone is not a recipe for the seed spread.
-# 14. **The same samples in twice the steps: a better mean, not a smaller test spread** (last
-#    panel, `b4x144_*`: 144 steps of batch 4, the 576 samples of 72 steps of batch 8, lr x 0.2
-#    after step 96): DiPE's seeds 0 / 1 / 2 end at 0.271 / 0.279 / 0.252 on validation (72 steps
-#    of 8: 0.322 / 0.363 / 0.296), and DiPE w/o Ol. m. seed 0 at 0.312 (0.322). Seed 1 and w/o
-#    Ol. m. still swing once at the high rate (to 0.446 and 0.457 at step 96) and settle after
-#    the drop; seed 0's last 24 steps move its curve by 0.3 %. A step of batch 4 costs more than
-#    half of one of batch 8 on this CPU (one core per training: the networks do not halve their
-#    time with the batch); with the fused Adam the pipeline's 31 trainings took 8,744 s of work
-#    against 7,771 s (1.13x). Fewer steps do not help: 120 of batch 4 (`b4x120_*`, the drop
-#    after step 80) end at 0.304 / 0.385. `mini` now trains 144 steps of batch 4, and with it
-#    (and the fused Adam, whose different rounding alone moves a run) the pipeline's DiPE seeds
-#    ended, in the run of `fb27643` (Intel Xeon; item 17), at 0.295 / 0.301 / 0.290 on
-#    validation, but at 0.275 / 0.348 / 0.270 on the Eigen test split (mean 0.298, std 0.044; the
-#    72-step runs: 0.301 / 0.367 / 0.275, 0.314 and 0.047):
-#    the mean improves, the seed spread on the test split does not. DiPE w/o Ol. m. 0.335 /
-#    0.276 / 0.264 (0.292 ± 0.038), Baseline II 0.314 / 0.327 / 0.258 (0.300 ± 0.037). The
-#    pipeline's curves are the "Validation curves" above (this commit's run); the depth bands of
-#    this commit's run are the first table below (`depth_bands_committed`), those of the 72-step
-#    runs the second (`depth_bands_72x8`).
-# 15. **The stereo row needs a larger rate** (last panel, `m2s_*`): Monodepth2-S at the recipe's
-#    2e-4 ended where it started (validation abs rel 0.900 at step 0, 0.875 at step 144;
-#    `m2s_lr2e-4_s0`, the pipeline's run before this change). Stereo's known baseline fixes the
-#    scale, and the untrained network's depth map (about 0.2 units everywhere, the sigmoid at 0.5)
-#    is 1.1 m after Monodepth2's x 5.4: 10x too near, some 60 px of disparity at 192 px where
-#    the scene has 3-10. Warped at it, the partner image matches worse than not warped at all
-#    (mean L1 0.133 against 0.073 on training samples; 0.024 at the ground-truth depth, which also
-#    confirms the stereo transform's sign), so the identity automask keeps only 31-32 % of the
-#    pixels from the first step to the last, and what gradient is left comes from far-off matches.
-#    A monocular row starts from a pose near zero, where the warp is near the identity and every
-#    pixel's gradient is local. At 6e-4 and 1e-3 the stereo row learns: 0.245 / 0.208 and
-#    0.234 / 0.230 on validation (seeds 0 / 1), the automask keeping 84-85 % of the pixels at
-#    the end with 1e-3. `mini` trains it at 1e-3, whose last 24 steps are the flatter (-5.6 % /
-#    -1.4 % against -7.9 % / -9.9 %), set as `variants.monodepth2_s.train_by_profile.mini` in
-#    params.yaml (the paper profile keeps 1e-4); Tables I and IV say so in their notes. The
-#    pipeline's run of it in `fb27643` repeated the probe to the last digit (0.2342 at step 144)
-#    and ended at 0.250 on the Eigen test split (0.872 before), background 0.177 and dynamic
-#    objects 0.524, the lowest of every row in both (Table IV); this commit's run, on another CPU
-#    (item 17), ends at 0.216 on validation and 0.230 on the test split, still the lowest in both.
-# 16. **Two or four times the steps do not reach the targets** (last panel, `b4x288_s0`,
-#    `b4x576_s0`; DiPE, seed 0, the recipe with 12 or 24 epochs of 24 steps). On validation the
-#    curve falls to 0.240 by step 192 and then stays between 0.23 and 0.30 (288 steps: 0.252 at
-#    the end, its best 0.231 at step 216; 576: 0.237, with a swing to 0.297 at step 264). On the
-#    Eigen test split DiPE ends at 0.275 / 0.266 / 0.250 after 144 / 288 / 576 steps, its static
-#    background at 0.212 / 0.186 / 0.191, its dynamic objects at 0.603 / 0.697 / 0.575
-#    (`results/probes/training_length_eval.json`): four times the pipeline's training time buys
-#    0.025 of Eigen abs rel, and the background stops improving after twice. The issue's targets
-#    (0.20 and 0.15) are not a matter of steps on this world: the Eigen figure is, roughly, the
-#    pixel-weighted mix of the background's error and the dynamic objects' (the world's test
-#    split has 20.8 % dynamic pixels, KITTI's Eigen split 3.7 %): 0.79 x 0.212 + 0.21 x 0.603 =
-#    0.29 for `fb27643`'s run, whose background alone is above 0.20. (The probes ran in the session
-#    before this commit's run, not on its AMD EPYC: their step-0 validation is 0.4949, this run's
-#    0.4951; the 144-step figures are `fb27643`'s run.)
-# 17. **The same code on another CPU is another run** (the table after the depth bands below): the
-#    checkout of this commit's run was new, so `dvc repro` regenerated the world (its manifest,
-#    its data metrics and the contact sheet of the test images have `fb27643`'s hashes in
-#    `dvc.lock`), the pretraining and all 31 trainings, on an AMD EPYC where `fb27643`'s ran on
-#    an Intel Xeon. Nothing else changed
-#    (evaluations now take the training's one thread, as the lanes' already did), yet the 21 Eigen
-#    rows moved by 0.025 of Eigen abs rel on average, by up to 0.084, and DiPE's seeds went from
-#    0.275 / 0.348 / 0.270 to 0.295 / 0.298 / 0.260. The two CPUs' kernels round differently, and
-#    at this training length the training amplifies that as it amplifies a change of seed: the
-#    orderings of rows a few hundredths apart are not findings about the method.
-# 18. **Cityscapes DiPE w/o outlier masking fails on seed 0 only** (last panel, `cs_nool_s*`): the
-#    pipeline's run (seed 0) reaches 0.449 on validation at step 48, swings to 0.667 and ends at
-#    0.548, hardly below its start (0.565; Table VI background 0.683, the worst row, and 0.786 in
-#    `fb27643`'s run). The same row with seeds 1 and 2 (`tools/probe_trainer.py --variant
-#    cs_dipe_no_outlier --set train.seed=S`, on this commit's machine) ends at 0.414 and 0.403 (best
-#    0.371 and 0.403), where the other Cityscapes rows end at 0.318-0.411: a seed's swing, like
-#    the KITTI rows' in items 4 and 13, not a row that cannot learn at this recipe.
-
-# %%
-from IPython.display import Markdown
-
-from dipe.report.curves import figure_png
-from dipe.report.probes import load_probes, probes_figure, probes_markdown
-
-probe_dir = stage.root / "results" / "probes"
-panels = {
-    "first world (flat road), DiPE, seed 0": ["u_lr1e-3_144", "u_lr3e-4_144"],
-    "textured road, DiPE: learning rate, seeds 0/1": ["t_lr1e-3_144", "t_lr1e-3_s1", "t_lr1e-3_w24_s0",
-                                                     "t_lr1e-3_w24_s1", "t_lr5e-4_s0", "t_lr5e-4_s1"],
-    "lr 3e-4: outlier warm-up 24 vs 0, seeds 0-2": ["t_lr3e-4_144", "t_lr3e-4_s1", "t_lr3e-4_s2",
-                                                    "t_lr3e-4_ow0", "t_lr3e-4_ow0_s1", "t_lr3e-4_ow0_s2"],
-    "trainer, lr 2e-4, seeds 0-2: DiPE, DiPE w/o Ol. m.": ["r_lr2e-4_s0", "r_lr2e-4_s1", "r_lr2e-4_s2",
-                                                          "r_b2w_lr2e-4_s0", "r_b2w_lr2e-4_s1",
-                                                          "r_b2w_lr2e-4_s2"],
-    "trainer, lr 2e-4, 96 steps: where the swings are": ["r_c8_lr2e-4_s0", "r_b2w_c8_lr2e-4_s1",
-                                                        "r_e4_lr2e-4_s0", "r_e4_lr2e-4_s1",
-                                                        "r_e4_lr2e-4_s2", "r_b2w_e4_lr2e-4_s1"],
-    "the recipe + 12-step lr warm-up (w12), or lr 1.5e-4": ["r_w12_s0", "r_w12_s1", "r_w12_b2w_s0",
-                                                           "r_w12_b2_s0", "r_lr15_s0", "r_lr15_b2_s0"],
-    "DiPE from an encoder pretrained 150 / 600 / 1200 steps": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
-                                                              "r_pt600_s0", "r_pt600_s1", "r_pt600_s2",
-                                                              "r_pt1200_s0", "r_pt1200_s1"],
-    "gradient norm recorded (gn) or clipped to 0.25 (clip025)": ["r_gn_s0", "r_gn_s1", "r_clip025_s0",
-                                                                "r_clip025_s1", "r_clip025_s2",
-                                                                "r_clip025_b2w_s0", "r_clip025_b2w_s1",
-                                                                "r_clip025_b2_s0"],
-    "DiPE: seed I's weights with seed J's draws, I, J in 0-2": ["r_pt150_s0", "r_pt150_s1", "r_pt150_s2",
-                                                               "r_ds_s0_d1", "r_ds_s0_d2", "r_ds_s1_d0",
-                                                               "r_ds_s2_d0", "r_ds_s2_d1"],
-    "DiPE: seed I's weights with seed J's draws, seeds 3, 4": ["r_ds_s3_d3", "r_ds_s3_d4", "r_ds_s3_d0",
-                                                              "r_ds_s4_d4", "r_ds_s4_d3", "r_ds_s0_d3"],
-    "DiPE from the pretrained encoder (pt150) or encoder + decoder (decpt)": [
-        "r_pt150_s0", "r_pt150_s1", "r_pt150_s2", "r_decpt_s0", "r_decpt_s1", "r_decpt_s2"],
-    "DiPE, 72 steps (pt150) or 144 (c12x12), seeds 0 / 1": ["r_pt150_s0", "r_pt150_s1", "r_c12x12_s0",
-                                                             "r_c12x12_s1"],
-    "batch 4: 144 steps (b4x144; b2w: w/o Ol. m.) or 120 (b4x120)": [
-        "r_b4x144_s0", "r_b4x144_s1", "r_b4x144_s2", "r_b4x144_b2w_s0", "r_b4x120_s0", "r_b4x120_s1"],
-    "Monodepth2-S (stereo): lr 2e-4, 6e-4, 1e-3; seeds 0 / 1": [
-        "r_m2s_lr2e-4_s0", "r_m2s_lr6e-4_s0", "r_m2s_lr6e-4_s1", "r_m2s_lr1e-3_s0", "r_m2s_lr1e-3_s1"],
-    "DiPE, the recipe trained 144 / 288 / 576 steps (b4x144 / 288 / 576)": [
-        "r_b4x144_s0", "r_b4x288_s0", "r_b4x576_s0"],
-    "Cityscapes DiPE w/o outlier masking, seeds 0 (the pipeline's) / 1 / 2": [
-        "r_cs_nool_s0", "r_cs_nool_s1", "r_cs_nool_s2"],
-}
-table_only = ["t_lr1e-3_ow0", "t_b2w_lr1e-3_s0", "t_b2w_lr1e-3_s1", "t_b2w_lr3e-4_s0", "t_b2w_lr3e-4_s1",
-              "r_nojit_s0", "r_nojit_s1", "r_ds_s1_d1"]
-probes = {title: load_probes(probe_dir, names) for title, names in panels.items()}
-display(Image(data=figure_png(probes_figure(probes))))
-display(Markdown(probes_markdown([p for group in probes.values() for p in group]
-                                 + load_probes(probe_dir, table_only))))
-
-# %% [markdown]
-# Where the error is (items 11, 12 and 14): each ground-truth depth band's contribution to the Eigen
-# abs rel, the band's median log(pred/gt) in brackets, and the network's raw depth at the bottom
-# tenth of the rows against the image's median (`results/probes/depth_bands_*.json`).
-
-# %%
-import json
-
-from dipe.report.probes import depth_bands_markdown
-
-for name in ("depth_bands_committed.json", "depth_bands_72x8.json", "depth_bands_decpt.json"):
-    bands = json.loads((probe_dir / name).read_text())
-    display(Markdown(f"**{bands['what']}**\n\n" + depth_bands_markdown(bands)))
-
-# %% [markdown]
-# The same code and settings on another CPU (item 17): this run's headline figures beside those of
-# the pipeline run committed at `fb27643`, on an Intel Xeon (`results/probes/pipeline_run_fb27643.json`,
-# `tools/snapshot_run_metrics.py`). Only float rounding differs between the two.
-
-# %%
-from dipe.report.probes import run_comparison_markdown
-
-earlier = json.loads((probe_dir / "pipeline_run_fb27643.json").read_text())
-if earlier["profile"] == stage.profile:
-    display(Markdown(f"**This run against {earlier['what']}**\n\n"
-                     + run_comparison_markdown(earlier, stage.metrics_root)))
-else:
-    print(f"the earlier run is of profile {earlier['profile']}, this one of {stage.profile}: "
-          "nothing to compare")
-
-# %% [markdown]
-# The recipe these measurements chose, as the `mini` profile resolves it:
-
-# %%
-recipe = stage.config("dipe").train
-print({k: getattr(recipe, k) for k in ("epochs", "steps_per_epoch", "batch_size", "learning_rate",
-                                       "lr_milestones", "lr_gamma", "lr_warmup_steps",
-                                       "outlier_warmup_steps", "weights")})
+show_curves(stage, ["III"])
+show_curves(stage, ["f_sweep"])
+show_replicate_curves(stage)

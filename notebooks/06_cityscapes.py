@@ -24,11 +24,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 from dipe.report import findings
-from dipe.report.notebook import show_curves, show_grid, show_tables
+from dipe.report.notebook import show_curves, show_grid, show_tables, show_variants
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
-print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
+print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root)}, "
+      f"writing to {stage.relative(stage.results)}")
 
 # %% [markdown]
 # ## Validation curves
@@ -41,6 +42,13 @@ show_curves(stage, ["VI"])
 
 # %%
 tables = show_tables(stage, ["VI"])
+
+# %% [markdown]
+# Every other variant evaluated under this protocol, if any (a new variant in `params.yaml`
+# appears here beside the base row, with its overrides):
+
+# %%
+variants = show_variants(stage, "cityscapes")
 
 # %% [markdown]
 # ## What the numbers show

@@ -61,8 +61,8 @@ def _write_params(root: Path, params: dict) -> None:
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
     for name in _tracked_files():
-        if (name.startswith("results/") and not name.startswith("results/probes/")) or name == "dvc.lock":
-            continue  # the pipeline must produce its outputs itself (the probes are an input)
+        if name.startswith("results/") or name == "dvc.lock":
+            continue  # the pipeline must produce its outputs itself
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())
@@ -116,7 +116,7 @@ def test_every_table_has_reproduced_and_reported_values(smoke_repo):
         rows = list(csv.DictReader(io.StringIO((tables / f"{name}.csv").read_text())))
         ours = [r for r in rows if r["source"] == "ours" and r["variant"] in VARIANTS]
         assert ours, name
-        values = [k for k in ours[0] if k not in ("table", "region", "method", "source", "variant")
+        values = [k for k in ours[0] if k not in ("table", "region", "method", "source", "variant", "training")
                   and not k.endswith(("_lo", "_hi", "_seed_mean", "_seed_std", "_seeds"))]
         # a reproduced number (not "—") in every reproduced row's first value column
         numeric = [r for r in ours if r[values[-1]] not in ("", None)]
@@ -124,7 +124,8 @@ def test_every_table_has_reproduced_and_reported_values(smoke_repo):
         if name != "table_f_sweep":  # the f-sweep is ours only: the paper prints no such table
             assert any(r["source"] == "paper" for r in rows), name
         tex = (tables / f"{name}.tex").read_text()
-        assert tex.count("\\\\\n") == text.count("\n| ")  # one LaTeX line per Markdown row
+        # one LaTeX line per Markdown row (Markdown has a second header over the other methods)
+        assert tex.count("\\\\\n") == text.count("\n| ") - ("Other methods" in text)
     assert "val_selection_cropped" in (tables / "table_2.md").read_text()
     assert "labelIds 24" in (tables / "table_6.md").read_text()
 
@@ -139,6 +140,11 @@ def test_figures_and_executed_notebooks(smoke_repo):
         assert outputs and not any(o.get("output_type") == "error" for o in outputs), stage
     ablations = (smoke_repo / "results" / "notebooks" / "03_ablations.ipynb").read_text()
     assert "DiPE's abs_rel is" in ablations  # the sentence computed from Table III
+    assert (smoke_repo / "results" / "tables" / "variants_eigen.md").is_file()
+    for stage in ["02_train_baselines", "03_ablations", "05_odometry", "06_cityscapes"]:
+        text = (smoke_repo / "results" / "notebooks" / f"{stage}.ipynb").read_text()
+        assert "PosixPath" not in text and "IPython.core.display" not in text, stage
+        assert str(smoke_repo) not in text, stage
 
 
 def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):

@@ -15,7 +15,7 @@ from dipe.report.runs import RunCheck, check_runs
 __all__ = ["add_arguments", "main", "variant_labels", "profile_note", "training_notes",
            "run_checks"]
 
-WHAT = ("tables", "readme", "performance")
+WHAT = ("tables", "readme")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -24,8 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser, variant=False)
     parser.add_argument("what", nargs="?", choices=WHAT, default="tables",
                         help="tables: every table and Fig. 3 from results/ (the default); readme: "
-                             "rewrite README.md's generated blocks from results/tables/; "
-                             "performance: docs/performance.md from results/benchmarks/*.json")
+                             "rewrite README.md's generated blocks from results/tables/")
     parser.add_argument("--tables", nargs="*", default=None, metavar="ID",
                         help="tables to render (I II III IV V VI f_sweep; default: all)")
     parser.add_argument("--fig3-variant", default="dipe",
@@ -79,20 +78,9 @@ def _readme(args: argparse.Namespace) -> int:
     return 0
 
 
-def _performance(args: argparse.Namespace) -> int:
-    from dipe.report.performance import write_performance
-
-    root = Path(args.params).resolve().parent
-    path = write_performance(root / "results" / "benchmarks", root / "docs" / "performance.md")
-    print(f"wrote {path}")
-    return 0
-
-
 def main(args: argparse.Namespace) -> int:
     if args.what == "readme":
         return _readme(args)
-    if args.what == "performance":
-        return _performance(args)
     from dipe.report.figures import FIG3_FILENAME, load_snapshots, save_fig3
     from dipe.report.render import write_tables
     from dipe.report.tables import build_tables

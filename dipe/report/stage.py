@@ -81,8 +81,11 @@ class Stage:
         return render_markdown(table)
 
     def relative(self, path: str | Path) -> str:
-        """``path`` relative to the repository (what the notebooks print: no checkout path)."""
-        return os.path.relpath(Path(path), self.root)
+        """``path`` relative to the repository where it lies inside it (what the notebooks print,
+        so an executed notebook names no checkout path); other paths as they are."""
+        path = Path(path).resolve()
+        root = self.root.resolve()
+        return os.path.relpath(path, root) if path.is_relative_to(root) else str(path)
 
     def table_variants(self, table_ids: Sequence[str]) -> tuple[list[str], list[str]]:
         """The variants reproducing rows of these tables (paper_numbers.yaml), in table order:

@@ -2,11 +2,11 @@
 
 The pipeline overwrites ``results/metrics/`` on every run, so the figures of an earlier run of the
 same code (on another machine, say) are only in git. This writes them into one JSON under
-``results/probes/``, with the commit and the machine they came from, so that a notebook can set
+``experiments/results/``, with the commit and the machine they came from, so that a notebook can set
 them beside the current run's without reading git at run time::
 
-    ./run.sh python tools/snapshot_run_metrics.py --rev fb27643 \
-        --machine "Intel Xeon @ 2.00 GHz, 2 cores" --out results/probes/pipeline_run_fb27643.json
+    ./run.sh python experiments/snapshot_run_metrics.py --rev fb27643 \
+        --machine "Intel Xeon @ 2.00 GHz, 2 cores" --out experiments/results/pipeline_run_fb27643.json
 
 Per variant: the Eigen protocol's abs rel and a1 (``results/metrics/eigen/<variant>.json``) and
 the regions protocol's background and dynamic abs rel (``results/metrics/regions/<variant>.json``).
@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from dipe.report.probes import headline_metrics
+from probes import headline_metrics
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -51,7 +51,7 @@ def snapshot(rev: str, machine: str) -> dict:
         rows.append({"variant": variant, **headline_metrics(eigen[variant], regions.get(variant))})
     return {"what": f"the headline metrics of the pipeline run committed at {commit[:7]} ({machine})",
             "commit": commit, "machine": machine, "profile": profiles.pop(),
-            "command": f"tools/snapshot_run_metrics.py --rev {rev} --machine {machine!r}",
+            "command": f"experiments/snapshot_run_metrics.py --rev {rev} --machine {machine!r}",
             "rows": rows}
 
 

@@ -1,4 +1,4 @@
-"""tools/probe_trainer.py's gradient-norm record and clipping patch: the recorded norm is the
+"""experiments/probe_trainer.py's gradient-norm record and clipping patch: the recorded norm is the
 gradient's global L2 norm (hand-computed), recording alone leaves Adam's update bit-identical,
 clipping scales the gradient to the limit, and Adam.step is restored afterwards."""
 
@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 import torch
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _tool():
-    spec = importlib.util.spec_from_file_location("probe_trainer", REPO / "tools" / "probe_trainer.py")
+    spec = importlib.util.spec_from_file_location("probe_trainer", REPO / "experiments" / "probe_trainer.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

@@ -1,4 +1,4 @@
-"""The learning probes of ``results/probes/`` (written by ``tools/probe_learning.py``): short
+"""The learning probes of ``experiments/results/`` (written by ``experiments/probe_learning.py``): short
 trainings that measured, every few steps, validation abs rel on the same weights, so that the
 ``mini`` recipe is chosen from measurement. Each probe is ``<name>.json`` with its settings
 (variant, overrides) and rows ``{"step", "val40_eval", "valall_eval", "train_loss", ...}``."""
@@ -41,7 +41,7 @@ class Probe:
 
 
 def load_probe(path: str | Path) -> Probe:
-    """The probe in ``path`` (a ``tools/probe_learning.py`` JSON); a clear error otherwise."""
+    """The probe in ``path`` (a ``experiments/probe_learning.py`` JSON); a clear error otherwise."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
@@ -51,7 +51,7 @@ def load_probe(path: str | Path) -> Probe:
         variant = str(data["variant"])
         overrides = tuple(str(o) for o in data.get("overrides", []))
     except (OSError, ValueError, KeyError, TypeError) as err:
-        raise ValueError(f"{path}: not a probe written by tools/probe_learning.py ({err})") from None
+        raise ValueError(f"{path}: not a probe written by experiments/probe_learning.py ({err})") from None
     if not rows or any(math.isnan(v) for v in values):
         raise ValueError(f"{path}: a probe needs at least one finite val40_eval row")
     return Probe(path.stem, variant, overrides, steps, values)
@@ -104,7 +104,7 @@ def probes_markdown(probes: Sequence[Probe], labels: dict[str, str] | None = Non
 
 
 def depth_bands_markdown(results: dict) -> str:
-    """A Markdown table of ``tools/probe_depth_bands.py``'s JSON: per run, the Eigen abs rel, each
+    """A Markdown table of ``experiments/probe_depth_bands.py``'s JSON: per run, the Eigen abs rel, each
     ground-truth depth band's contribution to it (they add up to it) with the band's median
     ``log(pred/gt)`` in brackets, and the raw depth of the bottom tenth of the rows against the
     whole image's median."""
@@ -134,7 +134,7 @@ def headline_metrics(eigen: dict, regions: dict | None = None) -> dict[str, floa
 
 def run_comparison_markdown(earlier: dict, results_dir: str | Path) -> str:
     """This run's headline figures (read from ``<results_dir>/metrics/``) beside
-    an earlier run's (``tools/snapshot_run_metrics.py``'s JSON: ``commit``, ``machine``, ``rows``)
+    an earlier run's (``experiments/snapshot_run_metrics.py``'s JSON: ``commit``, ``machine``, ``rows``)
     for every variant both have: Eigen abs rel (this, earlier, this - earlier) and the regions'
     background and dynamic abs rel; a last line with the mean and the largest absolute Eigen
     difference."""

@@ -1,4 +1,4 @@
-"""Probe (issue 12): where a trained run's Eigen abs rel comes from, by ground-truth depth band.
+"""Probe: where a trained run's Eigen abs rel comes from, by ground-truth depth band.
 
 For every Eigen test image the evaluator's own rules apply (``dipe.evaluate.eigen``: the Garg/Eigen
 crop, ground truth in (1e-3, 80) m, the prediction resized through disparity, the variant's
@@ -14,7 +14,7 @@ sigmoid disparity lies near its ends (s > 0.9: within 1.1x of ``min_depth``, whe
 gradient is small; s < 0.01), and the median raw depth of the bottom tenth of the rows (the road
 just in front of the car) against the whole image's.
 
-    python tools/probe_depth_bands.py --variant dipe_seed1 [--runs runs] [--out results/probes/x.json]
+    python experiments/probe_depth_bands.py --variant dipe_seed1 [--runs runs] [--out experiments/results/x.json]
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.out:
         from dipe.io import atomic_write_json
 
-        atomic_write_json(args.out, {"source": "tools/probe_depth_bands.py", "what": args.what,
+        atomic_write_json(args.out, {"source": "experiments/probe_depth_bands.py", "what": args.what,
                                      "bands_m": list(BANDS_M), "runs": results})
     return 0
 

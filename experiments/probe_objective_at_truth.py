@@ -1,4 +1,4 @@
-"""Probe (issue 12): does the training objective prefer the true depth on the synthetic world?
+"""Probe: does the training objective prefer the true depth on the synthetic world?
 
 On ``--samples`` left-camera training samples (no augmentation), evaluate the variant's objective
 (``dipe.objective``, exactly as training calls it) for
@@ -11,7 +11,7 @@ On ``--samples`` left-camera training samples (no augmentation), evaluate the va
 
 If a trained network reaches a lower loss than the truth while its depth is worse, the objective's
 minimum on this world is not the true depth: the swings are the objective's, not the optimiser's.
-Prints and writes JSON: ``python tools/probe_objective_at_truth.py --out results/probes/x.json``.
+Prints and writes JSON: ``python experiments/probe_objective_at_truth.py --out experiments/results/x.json``.
 """
 
 from __future__ import annotations

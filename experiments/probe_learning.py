@@ -1,4 +1,4 @@
-"""Probe why short ``mini`` trainings swing (issue 12): train one variant with the library's own
+"""Probe why short ``mini`` trainings swing: train one variant with the library's own
 pieces (config, networks, objective, data order) and, every ``--every`` steps, measure on the
 same weights
 
@@ -12,8 +12,8 @@ same weights
 - ``train/loss`` and the photometric term (mean over the last ``--every`` steps).
 
 Writes ``<out>.tsv`` (one row per measurement) and ``<out>.json`` (the settings and the rows).
-A probe, not part of the pipeline: ``python tools/probe_learning.py --variant dipe --steps 300
---every 30 --out results/probes/p1_scratch --set train.learning_rate=1e-4``.
+A probe, not part of the pipeline: ``python experiments/probe_learning.py --variant dipe --steps 300
+--every 30 --out experiments/results/p1_scratch --set train.learning_rate=1e-4``.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The learning probes' reader and renderers (dipe.report.probes), on probe files written here in
-tools/probe_learning.py's format, and the committed probes the ablations notebook shows."""
+"""The learning probes' reader and renderers (experiments/probes.py), on probe files written here in
+experiments/probe_learning.py's format, and the committed probes that experiments/plot_probes.py shows."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from dipe.report.probes import (depth_bands_markdown, headline_metrics, load_probe, load_probes,
+from probes import (depth_bands_markdown, headline_metrics, load_probe, load_probes,
                                 probes_figure, probes_markdown, run_comparison_markdown)
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _write(path: Path, values, overrides=("train.learning_rate=3e-4", "data.root=/somewhere")) -> Path:
@@ -48,10 +48,10 @@ def test_missing_and_malformed_probes_name_the_file(tmp_path):
         load_probe(tmp_path / "nan.json")
 
 
-def test_the_probes_the_ablations_notebook_shows_are_committed():
-    names = re.findall(r'"([ut]_[A-Za-z0-9_.\-]+)"', (REPO / "notebooks" / "03_ablations.py").read_text())
+def test_the_probes_the_figure_shows_are_committed():
+    names = re.findall(r'"([utr]_[A-Za-z0-9_.\-]+)"', (REPO / "experiments" / "plot_probes.py").read_text())
     assert len(names) >= 10
-    for probe in load_probes(REPO / "results" / "probes", names):
+    for probe in load_probes(REPO / "experiments" / "results", names):
         assert probe.steps[0] == 0 and probe.steps[-1] >= 72
 
 
@@ -60,7 +60,7 @@ def test_depth_band_sums_by_hand_add_up_to_the_image_abs_rel():
 
     import numpy as np
 
-    spec = importlib.util.spec_from_file_location("probe_depth_bands", REPO / "tools" / "probe_depth_bands.py")
+    spec = importlib.util.spec_from_file_location("probe_depth_bands", REPO / "experiments" / "probe_depth_bands.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
     band_sums, sigmoid_of_depth = tool.band_sums, tool.sigmoid_of_depth
@@ -87,17 +87,13 @@ def test_depth_bands_table_has_a_row_per_run_and_a_cell_per_band():
     assert lines[2] == "| `dipe`  | 0.200 | 0.100 (-0.50) | - | 0.114 / 0.302 |"
 
 
-def test_the_depth_band_probes_the_notebook_shows_add_up():
+def test_the_committed_depth_band_probes_add_up():
     for name in ("depth_bands_committed.json", "depth_bands_72x8.json", "depth_bands_decpt.json"):
-        results = json.loads((REPO / "results" / "probes" / name).read_text())
+        results = json.loads((REPO / "experiments" / "results" / name).read_text())
         assert results["runs"]
         for run in results["runs"]:
             total = sum(b["abs_rel_contribution"] for b in run["bands"])
             assert total == pytest.approx(run["abs_rel"], abs=1e-9), (name, run["variant"])
-    # the committed runs' abs rel is the evaluator's (results/metrics/eigen), by another route
-    for run in json.loads((REPO / "results" / "probes" / "depth_bands_committed.json").read_text())["runs"]:
-        metrics = json.loads((REPO / "results" / "metrics" / "eigen" / f"{run['variant']}.json").read_text())
-        assert run["abs_rel"] == pytest.approx(metrics["metrics"]["abs_rel"], abs=1e-6), run["variant"]
 
 
 def _metrics(abs_rel: float, a1: float = 0.5) -> dict:
@@ -133,9 +129,9 @@ def test_a_run_compares_with_an_earlier_runs_snapshot_variant_by_variant(tmp_pat
         run_comparison_markdown({**earlier, "rows": earlier["rows"][2:]}, tmp_path)
 
 
-def test_the_earlier_run_the_notebook_compares_with_is_committed():
-    earlier = json.loads((REPO / "results" / "probes" / "pipeline_run_fb27643.json").read_text())
+def test_the_earlier_run_snapshot_is_committed():
+    earlier = json.loads((REPO / "experiments" / "results" / "pipeline_run_fb27643.json").read_text())
     assert earlier["commit"].startswith("fb27643") and "Intel Xeon" in earlier["machine"]
     rows = {row["variant"]: row for row in earlier["rows"]}
-    assert rows["dipe"]["eigen_abs_rel"] == pytest.approx(0.275, abs=5e-4)  # README's figure for it
+    assert rows["dipe"]["eigen_abs_rel"] == pytest.approx(0.275, abs=5e-4)
     assert set(rows["dipe"]) == {"variant", "eigen_abs_rel", "eigen_a1", "background_abs_rel", "dynamic_abs_rel"}

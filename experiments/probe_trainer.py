@@ -1,16 +1,16 @@
-"""A learning probe from the trainer itself (issue 12): train one variant exactly as its pipeline
+"""A learning probe from the trainer itself: train one variant exactly as its pipeline
 stage does (``python -m dipe train``, the profile's settings plus ``--set`` overrides) into a
 scratch run folder, and write its validation curve (the loop's abs rel on the validation subset,
-BatchNorm in eval mode, after every epoch) as a probe file that ``dipe.report.probes`` reads:
+BatchNorm in eval mode, after every epoch) as a probe file that ``experiments/probes.py`` reads:
 ``<out>.json`` (settings and rows ``{"step", "val40_eval", "train_loss"}``) and ``<out>.tsv``.
 
-Unlike ``tools/probe_learning.py`` (which re-implements the loop to measure more things every few
+Unlike ``experiments/probe_learning.py`` (which re-implements the loop to measure more things every few
 steps), the numbers are the pipeline's own: a probe of the profile's recipe with ``--set
 train.seed=1`` is what ``train@dipe_seed1`` gives.
 
-    python tools/probe_trainer.py --variant dipe_seed1 --out results/probes/r_lr2e-4_s1 \\
+    python experiments/probe_trainer.py --variant dipe_seed1 --out experiments/results/r_lr2e-4_s1 \\
         --set train.learning_rate=2e-4 [--runs /tmp/probe-runs]
-    python tools/probe_trainer.py --from-run /tmp/probe-runs/mini/dipe_seed1 --out ...  # no training
+    python experiments/probe_trainer.py --from-run /tmp/probe-runs/mini/dipe_seed1 --out ...  # no training
 
 Run two at a time on two cores with ``OMP_NUM_THREADS=1 taskset -c <core>``.
 
