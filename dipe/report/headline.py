@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
-__all__ = ["ROWS", "COLUMNS", "Cell", "Headline", "load_headline", "headline_markdown",
-           "headline_text"]
+__all__ = ["ROWS", "COLUMNS", "COMPARISONS", "Cell", "Headline", "load_headline",
+           "seed_verdicts", "headline_markdown", "headline_text"]
 
 # (variant, what it is): DiPE, each of its two changes taken away, both, and the references
 ROWS: tuple[tuple[str, str], ...] = (
@@ -33,6 +33,11 @@ COLUMNS: tuple[tuple[str, tuple[str, ...], str | None], ...] = (
     ("Eigen", ("table_1.csv", "table_3.csv"), None),
     ("Background", ("table_4.csv",), "background"),
     ("Dynamic objects", ("table_4.csv",), "dynamic"),
+)
+# (variant, the row it is compared with, what the comparison asks): the seed verdicts
+COMPARISONS: tuple[tuple[str, str, str], ...] = (
+    ("dipe", "baseline2_weighted", "outlier masking"),
+    ("dipe", "baseline2", "both changes"),
 )
 METRIC = "abs_rel"
 FAILED_MARK = "⚠"
@@ -122,6 +127,32 @@ def _ours(cell: Cell) -> str:
     return text
 
 
+def seed_verdicts(headline: Headline) -> list[str]:
+    """Per comparison and column where both rows have seed statistics: the difference of the seed
+    means against the larger seed std (a difference within it is not a finding)."""
+    rows = {variant: (name, cells) for variant, name, _, cells in headline.rows}
+    out = []
+    for a, b, what in COMPARISONS:
+        if a not in rows or b not in rows:
+            continue
+        (name_a, cells_a), (name_b, cells_b) = rows[a], rows[b]
+        for (header, _, _), ca, cb in zip(COLUMNS, cells_a, cells_b):
+            if ca.seed_mean is None or cb.seed_mean is None:
+                continue
+            diff = ca.seed_mean - cb.seed_mean
+            spread = max(ca.seed_std, cb.seed_std)
+            side = "ahead" if diff < 0 else "behind"
+            if round(abs(diff), 3) == round(spread, 3):
+                verdict = "about as large as"
+            else:
+                verdict = "beyond" if abs(diff) > spread else "within"
+            out.append(f"{header}, {what}: {name_a} {_num(ca.seed_mean)} ± {_num(ca.seed_std)} "
+                       f"({ca.seeds} seeds) against {name_b} {_num(cb.seed_mean)} ± "
+                       f"{_num(cb.seed_std)} ({cb.seeds}): {name_a} is {side} by {abs(diff):.3f}, "
+                       f"{verdict} the larger seed std ({spread:.3f}).")
+    return out
+
+
 def headline_markdown(headline: Headline) -> str:
     """A Markdown table (ours, the paper's, per column) and the notes that go with it."""
     header = ["Abs rel ↓"] + [f"{h}: {who}" for h, _, _ in COLUMNS for who in ("ours", "paper")]
@@ -134,6 +165,10 @@ def headline_markdown(headline: Headline) -> str:
              "mean ± std over them. Eigen: the Eigen test split (Tables I and III); background "
              "and dynamic objects: Table IV's regions. From "
              + ", ".join(f"`{s}`" for s in headline.sources) + "."]
+    verdicts = seed_verdicts(headline)
+    if verdicts:
+        notes.append("Over seeds (the paper's claim needs a difference beyond the seed spread):\n\n"
+                     + "\n".join(f"- {v}" for v in verdicts))
     if headline.profile_note:
         notes.append(headline.profile_note)
     if headline.missing:
