@@ -259,6 +259,7 @@ stages:
     deps:
       - notebooks/02_train_baselines.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/eigen
       - results/metrics/truth
       - results/metrics/benchmark
@@ -282,6 +283,10 @@ stages:
           cache: false
       - results/tables/table_2.tex:
           cache: false
+      - results/tables/variants_benchmark.md:
+          cache: false
+      - results/tables/variants_benchmark.csv:
+          cache: false
       - results/figures/fig4_qualitative_eigen.png:
           cache: false
 
@@ -294,6 +299,7 @@ stages:
     deps:
       - notebooks/03_ablations.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/eigen
       - runs/${profile}/dipe/snapshots
     params:
@@ -348,6 +354,10 @@ stages:
           cache: false
       - results/tables/table_4.tex:
           cache: false
+      - results/tables/variants_regions.md:
+          cache: false
+      - results/tables/variants_regions.csv:
+          cache: false
       - results/figures/fig5_qualitative_moving.png:
           cache: false
       - results/figures/mechanism_optimum.png:
@@ -366,6 +376,7 @@ stages:
     deps:
       - notebooks/05_odometry.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/odometry
     params:
       - profile
@@ -378,6 +389,10 @@ stages:
           cache: false
       - results/tables/table_5.tex:
           cache: false
+      - results/tables/variants_odometry.md:
+          cache: false
+      - results/tables/variants_odometry.csv:
+          cache: false
 
   cityscapes:
     cmd: >-
@@ -388,6 +403,7 @@ stages:
     deps:
       - notebooks/06_cityscapes.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/cityscapes
       - runs/${profile}/cs_dipe/checkpoints
       - runs/${profile}/cs_baseline2/checkpoints
@@ -402,6 +418,10 @@ stages:
       - results/tables/table_6.csv:
           cache: false
       - results/tables/table_6.tex:
+          cache: false
+      - results/tables/variants_cityscapes.md:
+          cache: false
+      - results/tables/variants_cityscapes.csv:
           cache: false
       - results/figures/fig7_qualitative_cityscapes.png:
           cache: false

@@ -34,6 +34,16 @@ print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root
       f"writing to {stage.relative(stage.results)}")
 
 # %% [markdown]
+# The verdicts of the claims scorecard (`results/tables/claims.md`, `python -m dipe claims`) on
+# this stage's claims:
+
+# %%
+from dipe.report.claims import claims_section
+from dipe.report.notebook import show_markdown
+
+show_markdown(claims_section(stage.metrics_root / "tables" / "claims.csv", ['table3.outlier', 'table4.stereo_vs_mono']))
+
+# %% [markdown]
 # ## Validation curves
 # Abs rel on the fixed validation subset, logged by the trainer (dvclive) at step 0 and after
 # every epoch; the last checkpoint is evaluated (`evaluate.checkpoint: last`, as the authors and

@@ -43,6 +43,16 @@ print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root
       f"writing to {stage.relative(stage.results)}")
 
 # %% [markdown]
+# The verdicts of the claims scorecard (`results/tables/claims.md`, `python -m dipe claims`) on
+# this stage's claims:
+
+# %%
+from dipe.report.claims import claims_section
+from dipe.report.notebook import show_markdown
+
+show_markdown(claims_section(stage.metrics_root / "tables" / "claims.csv", ['table3.', 'efficiency.', 'mechanism.outlier_band']))
+
+# %% [markdown]
 # ## Table III and the f-sweep
 
 # %%

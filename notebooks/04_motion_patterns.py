@@ -27,7 +27,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 from dipe.report import findings
-from dipe.report.notebook import show_curves, show_grid, show_tables
+from dipe.report.notebook import show_curves, show_grid, show_tables, show_variants
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
@@ -35,11 +35,11 @@ print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root
       f"writing to {stage.relative(stage.results)}")
 
 # %%
-from IPython.display import Image, Markdown, display
 from dipe.report.claims import claims_section
+from dipe.report.notebook import show_image, show_markdown
 
-display(Markdown(claims_section(stage.metrics_root / "tables" / "claims.csv",
-                                ["mechanism.", "bias.", "table4."])))
+show_markdown(claims_section(stage.metrics_root / "tables" / "claims.csv",
+                             ["mechanism.", "bias.", "table4."]))
 
 # %% [markdown]
 # ## The mechanism, at the truth
@@ -62,7 +62,7 @@ def show_figure(name, figure, reason):
     """Save and show a figure; every figure the stage declares exists, saying why it is empty."""
     figure = figure if figure is not None else mechanism.unavailable_figure(reason)
     figure.savefig(stage.figure_path(name), dpi=110)
-    display(Image(filename=str(stage.figure_path(name))))
+    show_image(stage.figure_path(name))
 
 
 no_truth = "no truth metrics under this profile (python -m dipe truth; synthetic worlds only)"
@@ -70,7 +70,7 @@ if truth is None:
     print(no_truth)
 else:
     test = truth["mechanism"]["test"]
-    display(Markdown(mechanism.mechanism_markdown(test)))
+    show_markdown(mechanism.mechanism_markdown(test))
     for sentence in mechanism.mechanism_sentences(test):
         print(sentence)
 show_figure("mechanism_optimum.png", truth and mechanism.optimum_figure(truth["mechanism"]), no_truth)
@@ -97,6 +97,14 @@ show_figure("fig3_by_pattern.png",
 
 # %%
 tables = show_tables(stage, ["IV"])
+
+# %% [markdown]
+# ## The other variants evaluated per motion pattern
+#
+# Variants in `pipeline.evaluate.regions` that no row of the paper maps, beside the base method.
+
+# %%
+variants = show_variants(stage, "regions")
 
 # %% [markdown]
 # ## What the numbers show
