@@ -57,8 +57,8 @@ profiles:
       # 144 steps of batch 4 per variant, validated every 24 (6 epochs x 24 steps): the same 576
       # samples as 72 steps of batch 8, in 1.13x the pipeline's training time (with the fused
       # Adam); DiPE's seeds end at 0.295 / 0.301 / 0.290 on validation (72 of 8: 0.322 / 0.363 /
-      # 0.296), Eigen test mean 0.298 against 0.314 (probes r_b4x144_*; README, "How mini starts
-      # and learns")
+      # 0.296), Eigen test mean 0.298 against 0.314 (probes r_b4x144_*; experiments/README.md;
+      # docs/mini.md)
       epochs: 6
       steps_per_epoch: 24
       batch_size: 4
@@ -68,7 +68,7 @@ profiles:
       # 72 steps need a larger rate than the paper's 1e-4 (with 1e-4 DiPE's validation abs rel
       # moved 0.495 -> 0.485, the depth-supervised row stalled near 0.45); 1e-3 and 3e-4 swung on
       # one seed in three (3e-4, 3 epochs x 24 steps: 0.33 / 0.60 / 0.29); 2e-4 is the rate whose
-      # seeds agreed (0.308 / 0.308 / 0.298 there; results/probes/, notebook 03, "How mini learns")
+      # seeds agreed (0.308 / 0.308 / 0.298 there; experiments/README.md; docs/mini.md)
       learning_rate: 2.0e-4
       # one thread per training and per evaluation, so that `./run.sh repro` runs two at once on
       # 2 cores (1.3x the throughput of one training on both) with the numbers `dvc repro` gives
@@ -87,7 +87,7 @@ profiles:
       learning_rate: 1.0e-3
       # skip: 1x1 class scores from the encoder's features, only encoder.pt is written; decoder
       # (with train.decoder_weights: runs/mini/pretrain/decoder.pt) also starts every depth
-      # decoder, and failed 2 of 3 DiPE seeds (probes r_decpt_*; README, "How mini starts")
+      # decoder, and failed 2 of 3 DiPE seeds (probes r_decpt_*; experiments/README.md; docs/mini.md)
       head: skip
     evaluate:
       bootstrap_samples: 1000
@@ -179,7 +179,7 @@ variants:
   # mini: lr 1e-3 (2e-4 ended where it started, validation abs rel 0.90 -> 0.87: stereo's fixed
   # baseline puts the first depth map, ~1 m everywhere, 10x too near, and the automask then drops
   # most pixels; 1e-3 ended at 0.234 / 0.230 over seeds 0 / 1, 6e-4 at 0.245 / 0.208 with steeper
-  # last steps; probes m2s_lr*; notebook 03, "How mini learns")
+  # last steps; probes m2s_lr*; experiments/README.md)
   monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], frames: [0],
                          intrinsics: averaged, label: "Monodepth2-S (our re-implementation)",
