@@ -21,6 +21,7 @@ from dipe.config import (AgentsConfig, CityscapesWorldConfig, DataConfig, KittiW
 from dipe.data.kitti import depth_from_velodyne
 from dipe.synthetic import MOTION, generate, settings_hash
 from dipe.synthetic.consistency import photometric_consistency
+from dipe.synthetic.generate import content_digest
 from dipe.synthetic.plan import make_plan
 
 CITYSCAPES_IDS = set(range(0, 34))  # official labelIds 0..33 (-1, the licence plate, is never written)
@@ -35,6 +36,12 @@ TINY = SyntheticConfig(
     agents=AgentsConfig(),
 )
 DATA = DataConfig(root="unused")
+# The TINY world's content digest (``content_digest``: every file's path and bytes), as the generator
+# wrote it when this line was last set. A change meant to leave the world alone (a refactor) must
+# keep it. A change meant to change the world (geometry, textures, formats, draws): check the new
+# world (e.g. ``python -m dipe synth --profile smoke --out DIR --contact-sheet sheet.png``), then
+# set this to the digest the failing test prints, saying in the commit why the world changed.
+TINY_CONTENT_SHA256 = "8fda594abba2f950be147a57d955eda22764ae7f237ec81f63036d068ff1b56c"
 
 
 def _digest(root: Path) -> dict[str, str]:
@@ -72,6 +79,12 @@ def test_same_seed_same_bytes_and_skip(world, tmp_path):
     # a different seed is a different world
     other = SyntheticConfig(**{**TINY.__dict__, "seed": 8})
     assert settings_hash(other, DATA) != settings_hash(TINY, DATA)
+
+
+def test_the_world_is_the_pinned_world_byte_for_byte(world):
+    digest = content_digest(world)
+    assert json.loads((world / "synthetic_manifest.json").read_text())["content_sha256"] == digest
+    assert digest == TINY_CONTENT_SHA256, f"the TINY world changed: its digest is now {digest}"
 
 
 def test_refuses_to_overwrite_a_folder_it_did_not_write(tmp_path):
