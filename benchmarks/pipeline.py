@@ -13,7 +13,8 @@
   overheads between runs lower it).
 
 - the stages ``python -m dipe repro`` ran in its lanes (trainings and evaluations):
-  ``runs/repro-logs/lanes.json`` (start and seconds per stage, written when the lanes finish);
+  ``runs/repro-logs/lanes.json`` (start and seconds per stage, written when the lanes finish;
+  a ``dipe repro`` that finds no lane stage stale runs no lane and leaves it as it was);
   ``evaluation_seconds``: the evaluations' seconds among them.
 
 A stage whose notebook is missing is listed with ``duration`` null (not run yet here).

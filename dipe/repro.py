@@ -5,27 +5,33 @@ busy: one training on two threads gave 7.3 samples/s, two trainings on one core 
 apiece, 9.4 together (README, "Performance"). So on a machine with cores to spare this
 
 1. reproduces what every training depends on (``dvc repro pretrain``: the data, the shared start);
-2. runs the ``train@<variant>`` and ``eval_<protocol>@<variant>`` stages in ``jobs`` lanes, each
-   lane pinned to its own share of the cores and taking the next stage that is ready when it
-   finishes one: an evaluation is ready once the stages it depends on in DVC's graph (its
+2. asks DVC once which ``train@<variant>`` and ``eval_<protocol>@<variant>`` stages are stale
+   (``dvc status --json``: a stage whose dependencies, outputs, parameters or command differ from
+   ``dvc.lock``, or whose outputs are missing) and adds those downstream of a stale one in DVC's
+   graph (an evaluation whose training is stale: its checkpoints change once the training has
+   run); ``--force`` among the options makes every one stale. The rest would only be checked and
+   skipped, at about 2 s of DVC start-up each;
+3. runs the stale ones in ``jobs`` lanes, each lane pinned to its own share of the cores and
+   taking the next stage that is ready when it finishes one: an evaluation is ready once the stages it depends on in DVC's graph (its
    variant's training) have run, and goes before the trainings still waiting, so evaluations run
    beside the trainings instead of one by one after them. Each stage is ``dvc --wait-for-lock
    repro --single-item <stage>``, DVC's documented way to run independent stages in parallel (a
    stage releases the repository lock while its command runs and takes it back to write
    ``dvc.lock``; ``--single-item``: a lane neither checks nor locks the stages upstream, which
    step 1 or an earlier lane reproduced, and whose outputs another lane's DVC may hold locked);
-3. runs ``dvc repro`` for the rest (the tables' notebooks).
+4. runs ``dvc repro`` for the rest (the tables' notebooks).
 
 It is the pipeline ``dvc repro`` runs, with the same stages, commands and ``dvc.lock``; a stage
 whose inputs did not change is skipped, as ``dvc repro`` would. The numbers do not depend on the
 number of lanes where ``train.cpu_threads`` fixes each training's thread count (``mini``: 1).
 Each lane stage's output goes to ``runs/repro-logs/<stage>.log``, when each started and how long it
-ran to ``runs/repro-logs/lanes.json``.
+ran to ``runs/repro-logs/lanes.json`` (left as it was when no lane stage is stale).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -35,12 +41,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Collection, Mapping, Sequence
 
-__all__ = ["lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "dvc_upstream", "run_lanes",
-           "LaneResult"]
+__all__ = ["lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
+           "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult"]
 
 LOG_DIR = Path("runs") / "repro-logs"
 LANES_RECORD = LOG_DIR / "lanes.json"
-"""Each lane stage's start and seconds (:meth:`LaneResult.record`), written when the lanes finish."""
+"""Each lane stage's start and seconds (:meth:`LaneResult.record`), written when the lanes finish
+(not written when no lane stage was stale)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -102,19 +109,32 @@ def stage_needs(stages: Collection[str], upstream: Mapping[str, Collection[str]]
     outside the set (``upstream``: stage -> the stages whose outputs it reads, DVC's graph).
     Raises ValueError on a cycle."""
     wanted = set(stages)
-    needs: dict[str, set[str]] = {}
-    for stage in stages:
-        seen: set[str] = set()
-        todo = list(upstream.get(stage, ()))
-        while todo:
-            name = todo.pop()
-            if name == stage:
-                raise ValueError(f"stage {stage!r} depends on itself through DVC's graph")
-            if name not in seen:
-                seen.add(name)
-                todo.extend(upstream.get(name, ()))
-        needs[stage] = seen & wanted
-    return needs
+    return {stage: _all_upstream(stage, upstream) & wanted for stage in stages}
+
+
+def stages_to_run(stages: Sequence[str], stale: Collection[str],
+                  upstream: Mapping[str, Collection[str]]) -> list[str]:
+    """The ``stages`` (in their order) that are ``stale`` or depend, directly or through other
+    stages of DVC's graph ``upstream``, on a stale stage: once that one has run, their inputs
+    differ from ``dvc.lock``, though ``dvc status`` does not report them before it has.
+    Raises ValueError on a cycle."""
+    stale = set(stale)
+    return [stage for stage in stages if stage in stale or _all_upstream(stage, upstream) & stale]
+
+
+def _all_upstream(stage: str, upstream: Mapping[str, Collection[str]]) -> set[str]:
+    """Every stage ``stage`` depends on in the graph ``upstream``, directly or not; ValueError
+    when it depends on itself."""
+    seen: set[str] = set()
+    todo = list(upstream.get(stage, ()))
+    while todo:
+        name = todo.pop()
+        if name == stage:
+            raise ValueError(f"stage {stage!r} depends on itself through DVC's graph")
+        if name not in seen:
+            seen.add(name)
+            todo.extend(upstream.get(name, ()))
+    return seen
 
 
 def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
@@ -130,6 +150,15 @@ def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
         for stage, dependency in graph.edges:
             upstream[stage.name].add(dependency.name)
     return upstream
+
+
+def dvc_stale(root: str | Path = ".") -> set[str]:
+    """The stages of the repository at ``root`` that ``dvc status --json`` reports changed (one DVC
+    call; it waits for the repository's lock), by name. Raises RuntimeError when DVC fails."""
+    proc = subprocess.run(_dvc("--wait-for-lock", "status", "--json"), cwd=root, capture_output=True, text=True)
+    if proc.returncode:
+        raise RuntimeError(f"dvc status failed (exit {proc.returncode}): {proc.stderr.strip()}")
+    return set(json.loads(proc.stdout or "{}"))
 
 
 @dataclass
@@ -250,9 +279,6 @@ def _tail(path: Path, lines: int = 15) -> str:
 def main(args: argparse.Namespace) -> int:
     import torch
 
-    from dipe.io import atomic_write_json
-    from tqdm import tqdm
-
     from dipe.config import load_config
 
     options = [a for a in args.dvc_options if a != "--"]
@@ -272,8 +298,35 @@ def main(args: argparse.Namespace) -> int:
     if listed.returncode:
         print(listed.stderr, file=sys.stderr)
         return 1
-    stages = lane_stages(listed.stdout.splitlines())
-    needs = stage_needs(stages, dvc_upstream())
+    all_lane_stages = lane_stages(listed.stdout.splitlines())
+    upstream = dvc_upstream()
+    start = time.perf_counter()
+    forced = any(option in ("-f", "--force") for option in options)
+    try:
+        stale = set(all_lane_stages) if forced else dvc_stale()
+    except RuntimeError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    stages = stages_to_run(all_lane_stages, stale, upstream)
+    print(f"repro: {len(stages)} of {len(all_lane_stages)} training and evaluation stages stale "
+          + ("(--force)" if forced else f"(dvc status, {time.perf_counter() - start:.1f} s)"), flush=True)
+    if stages:
+        lanes = _run_stale_lanes(stages, stage_needs(stages, upstream), jobs, shares, options)
+        if lanes.failed:
+            for stage, log in lanes.failed.items():
+                print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)
+            return 1
+    print("repro: the rest (dvc repro)", flush=True)
+    return 1 if subprocess.run(_dvc("repro", *options)).returncode else 0
+
+
+def _run_stale_lanes(stages: Sequence[str], needs: Mapping[str, Collection[str]], jobs: int,
+                     shares: Sequence[Sequence[int]], options: Sequence[str]) -> LaneResult:
+    """Run ``stages`` in the lanes with a progress bar; write what they did to ``LANES_RECORD``."""
+    from tqdm import tqdm
+
+    from dipe.io import atomic_write_json
+
     trainings = sum(stage.startswith("train@") for stage in stages)
     print(f"repro: {trainings} training and {len(stages) - trainings} evaluation stages in {jobs} lane(s), "
           "cores " + " | ".join(",".join(map(str, s)) for s in shares) + f"; logs in {LOG_DIR}/", flush=True)
@@ -287,9 +340,4 @@ def main(args: argparse.Namespace) -> int:
     lanes = run_lanes(stages, shares, _stage_runner(options, pin=jobs > 1), on_done, needs=needs)
     bar.close()
     atomic_write_json(LANES_RECORD, lanes.record())
-    if lanes.failed:
-        for stage, log in lanes.failed.items():
-            print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)
-        return 1
-    print("repro: the rest (dvc repro)", flush=True)
-    return 1 if subprocess.run(_dvc("repro", *options)).returncode else 0
+    return lanes

@@ -7,7 +7,8 @@ notebook, and what they write: Tables I-VI and the f-sweep (md/csv/tex, ours bes
 Fig. 3 and the qualitative grids. To stay within the suite's time the copy trains only the variants
 that give every table at least one reproduced row and every figure its inputs (one step
 each); the other rows show "—", as they must when a metrics file is missing. Then a new variant
-in params.yaml makes `dvc status` name exactly its own train and evaluation stages.
+in params.yaml makes `dvc status` name exactly its own train and evaluation stages. A second
+`python -m dipe repro` right after the first runs no stage.
 """
 
 from __future__ import annotations
@@ -57,6 +58,21 @@ def _write_params(root: Path, params: dict) -> None:
     (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
 
+def _jobs() -> str:
+    """Two lanes (one core each), or one where only one core is usable."""
+    return str(min(2, len(os.sched_getaffinity(0))))
+
+
+def _dipe_repro(root: Path) -> subprocess.CompletedProcess:
+    """`./run.sh repro` in the copy: the training and evaluation stages in lanes, then `dvc repro`."""
+    return subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", _jobs(), "--", "--no-commit"],
+                          cwd=root, env=_env(root), capture_output=True, text=True)
+
+
+def _lane_stage_count(params: dict) -> int:
+    return len(params["pipeline"]["train"]) + sum(map(len, params["pipeline"]["evaluate"].values()))
+
+
 @pytest.fixture(scope="module")
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
@@ -80,11 +96,12 @@ def smoke_repo(tmp_path_factory) -> Path:
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
     subprocess.run(["git", "add", "-A"], cwd=root, check=True)
     subprocess.run([*git, "commit", "-qm", "copy"], cwd=root, check=True)
-    # `./run.sh repro`: the training and evaluation stages in two lanes (one core each), then `dvc repro`
-    jobs = str(min(2, len(os.sched_getaffinity(0))))
-    run = subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", jobs, "--", "--no-commit"],
-                         cwd=root, env=_env(root), capture_output=True, text=True)
+    jobs = _jobs()
+    run = _dipe_repro(root)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    lane_stages = _lane_stage_count(params)
+    assert f"repro: {lane_stages} of {lane_stages} training and evaluation stages stale" in run.stdout
+    assert "Running stage 'train_baselines'" in run.stdout + run.stderr  # the final `dvc repro`'s
     assert f"{len(params['pipeline']['train'])} training and " in run.stdout
     assert f"evaluation stages in {jobs} lane(s)" in run.stdout
     assert (root / "runs" / "repro-logs" / "eval_eigen@dipe.log").is_file()  # an evaluation ran in a lane
@@ -139,6 +156,18 @@ def test_figures_and_executed_notebooks(smoke_repo):
         assert outputs and not any(o.get("output_type") == "error" for o in outputs), stage
     ablations = (smoke_repo / "results" / "notebooks" / "03_ablations.ipynb").read_text()
     assert "DiPE's abs_rel is" in ablations  # the sentence computed from Table III
+
+
+def test_a_second_repro_right_after_the_first_runs_no_stage(smoke_repo):
+    lock = (smoke_repo / "dvc.lock").read_bytes()
+    lanes = smoke_repo / "runs" / "repro-logs" / "lanes.json"
+    record = lanes.read_bytes()
+    run = _dipe_repro(smoke_repo)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    lane_stages = _lane_stage_count(yaml.safe_load((smoke_repo / "params.yaml").read_text()))
+    assert f"repro: 0 of {lane_stages} training and evaluation stages stale" in run.stdout, run.stdout
+    assert "Running stage" not in run.stdout + run.stderr, run.stdout  # neither pretrain nor the rest
+    assert (smoke_repo / "dvc.lock").read_bytes() == lock and lanes.read_bytes() == record
 
 
 def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):

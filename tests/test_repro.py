@@ -1,7 +1,8 @@
-"""``python -m dipe repro``'s lanes: how cores are shared, which stages run and in which order, that
-lanes really run side by side, that a stage waits for the ones it depends on in DVC's graph, and
-that a failure stops new stages. The whole command runs end to end in
-``tests/test_pipeline_e2e.py`` (two lanes on the smoke pipeline)."""
+"""``python -m dipe repro``'s lanes: how cores are shared, which stages run (the stale ones and those
+downstream of them) and in which order, that lanes really run side by side, that a stage waits for
+the ones it depends on in DVC's graph, and that a failure stops new stages. The whole command runs
+end to end in ``tests/test_pipeline_e2e.py`` (two lanes on the smoke pipeline, then again with
+nothing to do)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ import threading
 import time
 
 import pytest
+import yaml
 
-from dipe.repro import default_jobs, dvc_upstream, lane_cores, lane_stages, run_lanes, stage_needs, train_stages
+from dipe.repro import (default_jobs, dvc_stale, dvc_upstream, lane_cores, lane_stages, run_lanes, stage_needs,
+                        stages_to_run, train_stages)
 
 
 def test_lane_cores_are_disjoint_contiguous_and_cover_every_core():
@@ -54,6 +57,68 @@ def test_stage_needs_follow_the_graph_through_stages_outside_the_set():
     assert needs == {"eval@a": {"train@a"}, "eval@b": {"train@a", "train@b"}, "train@a": set(), "train@b": set()}
     with pytest.raises(ValueError, match="'x' depends on itself"):
         stage_needs(["x"], {"x": {"y"}, "y": {"x"}})
+
+
+# the pipeline's graph in small: two variants, each trained from the shared start and evaluated
+# under two protocols, and a notebook that reads the evaluations
+PIPELINE_UPSTREAM = {
+    "data_prep": set(), "pretrain": {"data_prep"},
+    "train@a": {"data_prep", "pretrain"}, "train@b": {"data_prep", "pretrain"},
+    "eval_eigen@a": {"train@a", "data_prep"}, "eval_regions@a": {"train@a", "data_prep"},
+    "eval_eigen@b": {"train@b", "data_prep"}, "eval_regions@b": {"train@b", "data_prep"},
+    "notebook": {"eval_eigen@a", "eval_eigen@b", "train@a"}}
+LANES = ["eval_eigen@a", "eval_regions@a", "eval_eigen@b", "eval_regions@b", "train@a", "train@b"]
+
+
+def test_nothing_stale_runs_no_lane_stage():
+    assert stages_to_run(LANES, set(), PIPELINE_UPSTREAM) == []
+    assert stages_to_run(LANES, {"notebook"}, PIPELINE_UPSTREAM) == []  # downstream of the lanes only
+
+
+def test_a_changed_variant_runs_only_its_own_stages():
+    # variants.a changed: dvc status names a's training and evaluations (they read variants.a)
+    assert stages_to_run(LANES, {"train@a", "eval_eigen@a", "eval_regions@a"}, PIPELINE_UPSTREAM) == \
+        ["eval_eigen@a", "eval_regions@a", "train@a"]
+    # the trainer's code changed for a only in effect: dvc status names the training, whose
+    # evaluations read its checkpoints and must follow it
+    assert stages_to_run(LANES, {"train@b"}, PIPELINE_UPSTREAM) == ["eval_eigen@b", "eval_regions@b", "train@b"]
+    # the evaluator changed for one protocol's stage: that evaluation alone
+    assert stages_to_run(LANES, {"eval_regions@b"}, PIPELINE_UPSTREAM) == ["eval_regions@b"]
+
+
+def test_a_changed_world_or_shared_start_runs_every_lane_stage():
+    # after `dvc repro pretrain` reran the shared start, dvc status names every training (their
+    # dependency runs/<profile>/pretrain changed) but no evaluation (their checkpoints did not yet)
+    assert stages_to_run(LANES, {"train@a", "train@b"}, PIPELINE_UPSTREAM) == LANES
+    # a stale stage upstream of the lanes, outside them, reaches every stage below it
+    assert stages_to_run(LANES, {"pretrain"}, PIPELINE_UPSTREAM) == LANES
+    assert stages_to_run(LANES, {"data_prep"}, PIPELINE_UPSTREAM) == LANES
+    with pytest.raises(ValueError, match="'x' depends on itself"):
+        stages_to_run(["x"], {"y"}, {"x": {"y"}, "y": {"x"}})
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # DVC's own, from its graph code
+def test_dvc_stale_names_the_stages_a_change_made_stale_in_a_repository(tmp_path):
+    (tmp_path / "params.yaml").write_text("weights: {x: 1, y: 2}\n")
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n"
+        "  make:\n    cmd: echo 1 > a.txt\n    outs: [a.txt]\n"
+        "  use:\n    foreach: [x, y]\n    do:\n      cmd: cat a.txt > '${item}.txt'\n"
+        "      deps: [a.txt]\n      params: ['weights.${item}']\n      outs: ['${item}.txt']\n"
+        "  join:\n    cmd: cat x.txt y.txt > z.txt\n    deps: [x.txt, y.txt]\n    outs: [z.txt]\n")
+    dvc = [sys.executable, "-m", "dvc"]
+    subprocess.run([*dvc, "init", "--no-scm", "-q"], cwd=tmp_path, check=True)
+    subprocess.run([*dvc, "repro", "-q"], cwd=tmp_path, check=True)
+    assert dvc_stale(tmp_path) == set()
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump({"weights": {"x": 1, "y": 3}}))
+    stale = dvc_stale(tmp_path)
+    assert stale == {"use@y"}  # join reads y.txt, which has not changed yet
+    assert stages_to_run(["use@x", "use@y", "join"], stale, dvc_upstream(tmp_path)) == ["use@y", "join"]
+    (tmp_path / "x.txt").unlink()  # a missing output: its stage and the one that reads it
+    assert dvc_stale(tmp_path) == {"use@x", "use@y", "join"}
+    (tmp_path / "dvc.yaml").write_text("stages: {broken")
+    with pytest.raises(RuntimeError, match="dvc status failed"):
+        dvc_stale(tmp_path)
 
 
 def test_an_evaluation_waits_for_its_training_and_runs_beside_the_next_one():
