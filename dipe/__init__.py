@@ -14,6 +14,8 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
   above.
 - ``dipe.evaluate``: ``config``, ``io``, ``data``, ``nets``, ``geometry``, ``metrics``.
 - ``dipe.predict`` (depth for your own images and videos): ``config``, ``io``, ``data``, ``nets``.
+- ``dipe.export`` (TorchScript / ONNX export): ``config``, ``io``, ``data``, ``nets``, ``geometry``,
+  ``predict``.
 - ``dipe.optim``: the optimiser (Adam, fused); nothing of the project.
 - ``dipe.pretrain``: ``config``, ``io``, ``data``, ``nets``, ``geometry``, ``optim``.
 - ``dipe.train``: anything above. ``dipe.report``: ``config``, ``io``, ``evaluate``.

@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
+    "export": ("dipe.export.cli", "export a trained model as TorchScript or ONNX (with a JSON of its I/O)"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
 }
 

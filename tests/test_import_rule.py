@@ -20,6 +20,7 @@ ALLOWED = {
     "train": {"geometry", "photometric", "masks", "objective", "nets", "data", "evaluate", "metrics", "optim"},
     "report": {"evaluate"},
     "predict": {"data", "nets"},
+    "export": {"data", "nets", "geometry", "predict"},
     "pretrain": {"data", "nets", "geometry", "optim"},
     "repro": set(),
 }

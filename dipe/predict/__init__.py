@@ -6,8 +6,11 @@
 ``dipe.predict(inputs, checkpoint, out=None, ...)`` (this module is callable; the same function
 is ``dipe.predict.predict``) returns the depth maps, (H0,W0) float32 at each image's own size, in
 input order (every frame of a video); with ``out`` it also writes the files of
-``dipe.predict.run``. Modules: ``model`` (checkpoints -> a ``Predictor``), ``run`` (inputs,
-outputs), ``cli``.
+``dipe.predict.run``. ``checkpoint`` may also be a model of ``python -m dipe export``
+(``depth.onnx`` / ``depth.pt`` with its JSON beside it). Frames go through the network in batches
+(``batch_size``, by default sized to the machine: ``dipe.predict.batch``). Modules: ``model``
+(checkpoints -> a ``Predictor``), ``exported`` (exported models -> an ``ExportedPredictor``),
+``batch``, ``run`` (inputs, outputs), ``figure``, ``cli``.
 
 Depends on ``config``, ``io``, ``data`` and ``nets``.
 """
@@ -22,17 +25,27 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from dipe.predict.exported import ExportedPredictor, load_exported, sidecar_path
 from dipe.predict.model import Predictor, load_predictor
 from dipe.predict.run import InputItem, PredictionSummary, expand_inputs, iter_frames, predict_to_folder
 
-__all__ = ["predict", "load_predictor", "Predictor", "predict_to_folder", "PredictionSummary"]
+__all__ = ["predict", "load_predictor", "load_exported", "Predictor", "ExportedPredictor",
+           "predict_to_folder", "PredictionSummary"]
 
 
-def predict(inputs: Any, checkpoint: str | Path | Predictor, out: str | Path | None = None, *,
+def _load(checkpoint: str | Path, device: str | None) -> Predictor | ExportedPredictor:
+    path = Path(checkpoint)
+    if path.suffix == ".onnx" or (path.is_file() and sidecar_path(path).is_file()):
+        return load_exported(path, device)
+    return load_predictor(path, device)
+
+
+def predict(inputs: Any, checkpoint: str | Path | Predictor | ExportedPredictor, out: str | Path | None = None, *,
             device: str | None = None, percentile: float = 95.0, cmap: str = "magma",
-            progress: bool = False) -> list[np.ndarray]:
+            progress: bool = False, batch_size: int | None = None) -> list[np.ndarray]:
     """Depth maps of ``inputs``: a path (image, folder, video), an (H,W,3) uint8 RGB array, or a
-    list of those. ``checkpoint``: a path ``load_predictor`` accepts, or a loaded Predictor.
+    list of those. ``checkpoint``: a path ``load_predictor`` accepts, an exported model (a
+    ``.onnx``, or a ``.pt`` with its export JSON beside it), or a loaded (Exported)Predictor.
 
     Returns one (H0,W0) float32 depth per image / video frame, in order. An unreadable or missing
     input raises a DataError naming it; files of a folder that are not images or videos are named in
@@ -41,30 +54,38 @@ def predict(inputs: Any, checkpoint: str | Path | Predictor, out: str | Path | N
     from dipe.data.errors import DataError
     from dipe.errors import DipeInputError
 
-    predictor = checkpoint if isinstance(checkpoint, Predictor) else load_predictor(checkpoint, device)
+    from dipe.predict.batch import batched, default_batch_size
+
+    predictor = checkpoint if isinstance(checkpoint, (Predictor, ExportedPredictor)) else _load(checkpoint, device)
     entries = list(inputs) if isinstance(inputs, (list, tuple)) else [inputs]
     if out is not None:
         if any(isinstance(e, np.ndarray) for e in entries):
             raise DipeInputError("predict: with out=..., give paths (arrays have no names to write)")
         summary = predict_to_folder(predictor, entries, out, percentile=percentile, cmap=cmap,
-                                    progress=progress, keep=True)
+                                    progress=progress, keep=True, batch_size=batch_size)
         if summary.failed:
             raise DataError(summary.message())
         return summary.depths
+    if batch_size is None:
+        batch_size = default_batch_size(predictor.height, predictor.width, str(predictor.device))
+
+    def frames():
+        for entry in entries:
+            if isinstance(entry, np.ndarray):
+                yield entry
+                continue
+            items, ignored, missing = expand_inputs([entry])
+            if missing:
+                raise DataError(f"{missing[0][0]}: {missing[0][1]}")
+            if ignored:
+                warnings.warn(f"{entry}: ignored {len(ignored)} file(s) that are not images or videos: "
+                              + ", ".join(p.name for p in ignored), stacklevel=3)
+            for item in items:
+                yield from iter_frames(item)
+
     depths: list[np.ndarray] = []
-    for entry in entries:
-        if isinstance(entry, np.ndarray):
-            depths.extend(predictor.depth([entry]))
-            continue
-        items, ignored, missing = expand_inputs([entry])
-        if missing:
-            raise DataError(f"{missing[0][0]}: {missing[0][1]}")
-        if ignored:
-            warnings.warn(f"{entry}: ignored {len(ignored)} file(s) that are not images or videos: "
-                          + ", ".join(p.name for p in ignored), stacklevel=2)
-        for item in items:
-            for frame in iter_frames(item):
-                depths.extend(predictor.depth([frame]))
+    for chunk in batched(frames(), batch_size):
+        depths.extend(predictor.depth(chunk))
     return depths
 
 

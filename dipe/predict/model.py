@@ -27,7 +27,8 @@ import torch.nn.functional as F
 
 from dipe.errors import DipeInputError
 
-__all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "AUTHORS_STEREO_SCALE"]
+__all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "prepare_batch", "depth_at_sizes",
+           "AUTHORS_STEREO_SCALE"]
 
 AUTHORS_STEREO_SCALE = 5.4  # KITTI baseline 0.54 m / the 0.1 the authors' stereo training assumes
 
@@ -51,24 +52,43 @@ class Predictor:
 
     @torch.no_grad()
     def depth(self, images: Sequence[np.ndarray]) -> list[np.ndarray]:
-        """Depth (H0,W0) float32 of each (H0,W0,3) uint8 RGB image, at the image's own size.
+        """Depth (H0,W0) float32 of each (H0,W0,3) uint8 RGB image, at the image's own size; the
+        images go through the network as one batch (callers chunk: ``dipe.predict.batch``).
 
-        The image is resized to the network input as in training (``dipe.data.prepare_image``); the
-        predicted disparity (1/depth) is resized back bilinearly and inverted.
+        Each image is resized to the network input as in training (``prepare_batch``); the
+        predicted disparity (1/depth) is resized back bilinearly and inverted (``depth_at_sizes``).
         """
-        from dipe.data import prepare_image
-
-        out = []
-        for image in images:
-            batch = prepare_image(np.asarray(image), self.height, self.width).to(self.device)
-            depth = self.depth_net.predict_depth(batch).float()  # (1,1,h,w)
-            disp = F.interpolate(1.0 / depth, size=image.shape[:2], mode="bilinear", align_corners=False)
-            out.append((self.depth_factor / disp[0, 0]).cpu().numpy().astype(np.float32))
-        return out
+        if not len(images):
+            return []
+        batch = prepare_batch(images, self.height, self.width).to(self.device)
+        depth = self.depth_net.predict_depth(batch).float()  # (B,1,h,w)
+        return depth_at_sizes(depth, [np.asarray(image).shape[:2] for image in images], self.depth_factor)
 
     def metadata(self) -> dict[str, Any]:
         return {**self.info, "scale": self.scale, "depth_factor": self.depth_factor,
                 "network_input": {"height": self.height, "width": self.width}}
+
+
+def prepare_batch(images: Sequence[np.ndarray], height: int, width: int) -> torch.Tensor:
+    """(H0,W0,3) uint8 RGB images of any sizes -> (B,3,height,width) float32 in [0,1], each resized
+    as in training (``dipe.data.prepare_image``: Pillow's Lanczos)."""
+    from dipe.data import prepare_image
+
+    return torch.cat([prepare_image(np.asarray(image), height, width) for image in images])
+
+
+def depth_at_sizes(depth: torch.Tensor, sizes: Sequence[tuple[int, int]], factor: float = 1.0) -> list[np.ndarray]:
+    """Network-size depth (B,1,h,w) -> ``factor`` x depth (H0,W0) float32 per image, ``sizes`` the
+    (H0,W0) of each: the disparity (1/depth) is resized bilinearly and inverted."""
+    if depth.dim() != 4 or depth.shape[1] != 1 or depth.shape[0] != len(sizes):
+        raise ValueError(f"depth_at_sizes: depth {tuple(depth.shape)} for {len(sizes)} image(s); "
+                         "expected (B,1,h,w) with B the image count")
+    out = []
+    for k, size in enumerate(sizes):
+        disp = F.interpolate(1.0 / depth[k:k + 1].float(), size=tuple(size), mode="bilinear",
+                             align_corners=False)
+        out.append((factor / disp[0, 0]).cpu().numpy().astype(np.float32))
+    return out
 
 
 def resolve_checkpoint(path: str | Path) -> tuple[str, Path]:

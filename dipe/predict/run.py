@@ -2,7 +2,10 @@
 
 Inputs (``expand_inputs``): image files (any format OpenCV reads), folders (their image files,
 sorted; other files are listed as ignored, never skipped silently) and video files (by extension,
-``dipe.data.folder.VIDEO_EXTENSIONS``, read with OpenCV frame by frame).
+``dipe.data.folder.VIDEO_EXTENSIONS``, decoded with OpenCV frame by frame and streamed to the
+network: no frame is written to disk to be read back). Frames go through the network in batches
+(``batch_size``; by default sized to the machine, ``dipe.predict.batch``), consecutive inputs'
+frames sharing a batch.
 
 Outputs under ``out/`` per frame ``<name>`` (an image's stem; ``<folder>/<stem>`` for a folder's
 images; ``<video stem>/<frame:06d>`` for a video):
@@ -13,13 +16,16 @@ images; ``<video stem>/<frame:06d>`` for a video):
   at 65535 / 256 = 256 m);
 - ``<name>_disp.png``: the disparity colour-mapped (``magma``), normalised per frame from its
   minimum to its ``percentile``-th percentile (95, as the authors' figures);
-- a video also gets ``<video stem>_side_by_side.mp4`` (frame | colour-mapped disparity);
-- ``predict.json``: the checkpoint, its scale ("metric" / "relative"), the encodings, and which
-  inputs were written and which could not be read.
+- a video also gets ``<video stem>_side_by_side.mp4`` (frame | colour-mapped disparity); with
+  ``frame_files=False`` (``--no-frame-files``) that video is all a video writes;
+- ``predict.json``: the checkpoint or exported model, its scale ("metric" / "relative"), the
+  encodings, the speed (frames per second of the whole run and of prediction alone, the batch
+  size), and which inputs were written and which could not be read.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Sequence
@@ -152,16 +158,34 @@ def _write_npy(path: Path, array: np.ndarray) -> None:
 @dataclass
 class PredictionSummary:
     """What a run wrote: ``written`` inputs (name -> frames), ``failed`` (path, reason), ``ignored``,
-    ``depths`` the depth maps when kept."""
+    ``depths`` the depth maps when kept; ``seconds`` the run's wall time, ``network_seconds`` the
+    part spent predicting (resize, network, resize back), ``batch_size`` the frames per batch."""
 
     written: dict[str, int] = field(default_factory=dict)
     depths: list[np.ndarray] = field(default_factory=list)
     failed: list[tuple[str, str]] = field(default_factory=list)
     ignored: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    network_seconds: float = 0.0
+    batch_size: int = 1
+
+    @property
+    def frames(self) -> int:
+        return sum(self.written.values())
+
+    def speed(self) -> dict[str, Any]:
+        """Frames per second of the whole run (reading, predicting, writing) and of prediction."""
+        return {"frames": self.frames, "batch_size": self.batch_size, "seconds": self.seconds,
+                "frames_per_second": self.frames / self.seconds if self.seconds > 0 else None,
+                "network_frames_per_second": (self.frames / self.network_seconds
+                                              if self.network_seconds > 0 else None)}
 
     def message(self) -> str:
-        frames = sum(self.written.values())
-        text = f"wrote {len(self.written)} input(s), {frames} frame(s)"
+        text = f"wrote {len(self.written)} input(s), {self.frames} frame(s)"
+        speed = self.speed()
+        if speed["frames_per_second"]:
+            text += (f" at {speed['frames_per_second']:.1f} frames/s ({speed['network_frames_per_second']:.1f}"
+                     f" predicting, batch {self.batch_size})")
         if self.ignored:
             text += f"; ignored {len(self.ignored)} file(s) that are not images or videos: " + ", ".join(self.ignored)
         if self.failed:
@@ -170,82 +194,134 @@ class PredictionSummary:
 
 
 def write_frame(out: Path, name: str, image: np.ndarray, depth: np.ndarray, percentile: float,
-                cmap: str) -> np.ndarray:
-    """Write one frame's ``.npy``, 16-bit PNG and colour-mapped disparity; returns the latter."""
+                cmap: str, files: bool = True) -> np.ndarray:
+    """Write one frame's ``.npy``, 16-bit PNG and colour-mapped disparity (none of them when not
+    ``files``); returns the colour-mapped disparity."""
+    colour = colour_disparity(1.0 / depth, percentile, cmap)
+    if not files:
+        return colour
     base = out / name
     base.parent.mkdir(parents=True, exist_ok=True)
     _write_npy(base.with_name(base.name + "_depth.npy"), depth)
     _write_image(base.with_name(base.name + "_depth.png"), depth_to_png16(depth))
-    colour = colour_disparity(1.0 / depth, percentile, cmap)
     _write_image(base.with_name(base.name + "_disp.png"), colour)
     return colour
 
 
-def _predict_video(predictor: Any, item: InputItem, out: Path, percentile: float, cmap: str,
-                   progress: bool, side_by_side: bool, keep: list | None = None) -> int:
-    total, fps = _video_info(item.path)
-    writer, tmp, count = None, out / f".{item.name}_side_by_side.tmp.mp4", 0
-    final = out / f"{item.name}_side_by_side.mp4"
-    try:
-        for frame in tqdm(iter_frames(item), total=total, desc=item.path.name, unit="frame",
-                          disable=not progress):
-            depth = predictor.depth([frame])[0]
-            colour = write_frame(out, f"{item.name}/{count:06d}", frame, depth, percentile, cmap)
-            if keep is not None:
-                keep.append(depth)
-            if side_by_side:
-                pair = np.concatenate([frame, colour], axis=1)
-                if writer is None:
-                    tmp.parent.mkdir(parents=True, exist_ok=True)
-                    writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"mp4v"), fps,
-                                             (pair.shape[1], pair.shape[0]))
-                    if not writer.isOpened():
-                        raise DataError(f"{final}: OpenCV cannot write an mp4v video here")
-                writer.write(cv2.cvtColor(pair, cv2.COLOR_RGB2BGR))
-            count += 1
-    finally:
-        if writer is not None:
-            writer.release()
-    if writer is not None:
-        tmp.replace(final)
-    return count
+class _SideBySide:
+    """The ``<video>_side_by_side.mp4`` of one video, written to a temporary file and renamed
+    into place when closed after its last frame."""
+
+    def __init__(self, out: Path, item: InputItem):
+        self.final = out / f"{item.name}_side_by_side.mp4"
+        self.tmp = out / f".{item.name}_side_by_side.tmp.mp4"
+        self.fps = _video_info(item.path)[1]
+        self.writer: Any = None
+
+    def write(self, frame: np.ndarray, colour: np.ndarray) -> None:
+        pair = np.concatenate([frame, colour], axis=1)
+        if self.writer is None:
+            self.tmp.parent.mkdir(parents=True, exist_ok=True)
+            self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
+                                          (pair.shape[1], pair.shape[0]))
+            if not self.writer.isOpened():
+                raise DataError(f"{self.final}: OpenCV cannot write an mp4v video here")
+        self.writer.write(cv2.cvtColor(pair, cv2.COLOR_RGB2BGR))
+
+    def close(self, keep: bool = True) -> None:
+        if self.writer is not None:
+            self.writer.release()
+            if keep:
+                self.tmp.replace(self.final)
+            else:
+                self.tmp.unlink(missing_ok=True)
+            self.writer = None
+
+
+def _stream(items: Sequence[InputItem], failed: list[tuple[str, str]]) -> Iterator[tuple[InputItem, int, np.ndarray]]:
+    """(item, frame index, (H,W,3) uint8 RGB frame) of every input in order, videos decoded frame by
+    frame (never written to disk); an input that cannot be read is appended to ``failed``."""
+    for item in items:
+        try:
+            for k, frame in enumerate(iter_frames(item)):
+                yield item, k, frame
+        except DataError as err:
+            failed.append((str(item.path), str(err).split(": ", 1)[-1]))
+
+
+def _frame_total(items: Sequence[InputItem]) -> int | None:
+    counts = [1 if item.kind == "image" else _video_info(item.path)[0] for item in items]
+    return None if any(c is None for c in counts) else sum(counts)
 
 
 def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | Path, *,
                       percentile: float = 95.0, cmap: str = "magma", progress: bool = True,
-                      side_by_side: bool = True, keep: bool = False) -> PredictionSummary:
-    """Predict every input (see the module docstring) into ``out``, in order; an input that cannot
-    be read is recorded in the summary (and ``predict.json``) and the run goes on. ``keep``: the
-    depth maps are also kept in ``summary.depths``, in order."""
+                      side_by_side: bool = True, keep: bool = False, batch_size: int | None = None,
+                      frame_files: bool = True) -> PredictionSummary:
+    """Predict every input (see the module docstring) into ``out``, in order, ``batch_size`` frames
+    per forward pass (default ``dipe.predict.batch.default_batch_size``; frames of consecutive
+    inputs share batches); an input that cannot be read is recorded in the summary (and
+    ``predict.json``) and the run goes on. ``keep``: the depth maps are also kept in
+    ``summary.depths``, in order. ``frame_files=False``: a video's frames get no files of their
+    own (only the side-by-side video). The speed is in the summary and ``predict.json``."""
     from dipe.io import atomic_write_json
+    from dipe.predict.batch import batched, default_batch_size
 
+    started = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    if batch_size is None:
+        batch_size = default_batch_size(predictor.height, predictor.width, str(predictor.device))
+    if batch_size < 1:
+        raise DipeInputError(f"batch size = {batch_size}: need at least 1")
+    if not side_by_side and not frame_files:
+        raise DipeInputError("no side-by-side video and no frame files: a video would write nothing")
     items, ignored, missing = expand_inputs(inputs)
-    summary = PredictionSummary(failed=list(missing), ignored=[str(p) for p in ignored])
-    n_images = sum(item.kind == "image" for item in items)
-    bar = tqdm(total=n_images, desc="images", unit="image", disable=not progress or n_images < 2)
-    for item in items:  # in input order
-        try:
-            if item.kind == "image":
-                frame = next(iter_frames(item))
-                depth = predictor.depth([frame])[0]
-                write_frame(out, item.name, frame, depth, percentile, cmap)
-                summary.written[item.name] = 1
-                summary.depths.extend([depth] if keep else [])
+    summary = PredictionSummary(failed=list(missing), ignored=[str(p) for p in ignored],
+                                batch_size=batch_size)
+    bar = tqdm(total=_frame_total(items), desc="frames", unit="frame", disable=not progress)
+    sinks: dict[str, _SideBySide] = {}
+    broken: set[str] = set()  # inputs whose outputs could not be written
+    try:
+        for chunk in batched(_stream(items, summary.failed), batch_size):
+            tick = time.perf_counter()
+            depths = predictor.depth([frame for _, _, frame in chunk])
+            summary.network_seconds += time.perf_counter() - tick
+            for (item, k, frame), depth in zip(chunk, depths):
                 bar.update(1)
-            else:
-                summary.written[item.name] = _predict_video(predictor, item, out, percentile, cmap,
-                                                            progress, side_by_side, summary.depths if keep else None)
-        except DataError as err:
-            summary.failed.append((str(item.path), str(err).split(": ", 1)[-1]))
-    bar.close()
+                if item.name in broken:
+                    continue
+                for name in [n for n in sinks if n != item.name]:  # that video has ended
+                    sinks.pop(name).close()
+                try:
+                    video = item.kind == "video"
+                    colour = write_frame(out, f"{item.name}/{k:06d}" if video else item.name, frame, depth,
+                                         percentile, cmap, files=frame_files or not video)
+                    if video and side_by_side:
+                        sinks.setdefault(item.name, _SideBySide(out, item)).write(frame, colour)
+                except DataError as err:
+                    broken.add(item.name)
+                    summary.written.pop(item.name, None)
+                    summary.failed.append((str(item.path), str(err).split(": ", 1)[-1]))
+                    if item.name in sinks:
+                        sinks.pop(item.name).close(keep=False)
+                    continue
+                summary.written[item.name] = summary.written.get(item.name, 0) + 1
+                if keep:
+                    summary.depths.append(depth)
+    finally:
+        for sink in sinks.values():
+            sink.close()
+        bar.close()
+    summary.seconds = time.perf_counter() - started
     metadata = {
         **predictor.metadata(),
         "units": "metres" if predictor.scale == "metric" else
                  "relative (monocular training: one unknown scale per sequence)",
         "depth_png": f"uint16, depth x {PNG_DEPTH_SCALE:g}, 0 = none",
         "disparity_colour": {"cmap": cmap, "normalised": f"per frame, min to {percentile:g}th percentile"},
+        "video_frame_files": frame_files,
+        "speed": summary.speed(),
         "written": summary.written,
         "failed": [{"input": p, "reason": r} for p, r in summary.failed],
         "ignored": summary.ignored,
