@@ -73,18 +73,22 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
     check_size(height, width)
     layout, resolved = resolve_checkpoint(path)
     if layout == "authors":
-        predictor = load_predictor(resolved, "cpu", height, width)
+        training = _authors_size(resolved)
+        if training is None and not (height and width):
+            raise DipeInputError(f"{resolved / 'encoder.pth'}: records no height/width; give the export "
+                                 "size (--height, --width)")
+        predictor = load_predictor(resolved, "cpu", *((None, None) if training else (height, width)))
         record = _authors_record(resolved)
         pose, pose_input, frame_ids = _authors_pose(resolved)
     else:
         predictor = load_predictor(resolved, "cpu")
+        training = (predictor.height, predictor.width)
         record = {"sha256": sha256_of(resolved)}
         pose, pose_input, frame_ids = _our_pose(resolved)
     info = predictor.info
     record = {"path": str(resolved), "layout": info.get("layout"), **record,
               **{k: info[k] for k in ("supervision", "variant", "profile", "epoch", "step") if k in info}}
     net = predictor.depth_net.eval()
-    training = (predictor.height, predictor.width) if layout == "ours" or _authors_size(resolved) else None
     source = ExportSource(depth=net, depth_kind="ordinal" if isinstance(net, OrdinalDepthNet) else "sigmoid",
                           scale=predictor.scale, depth_factor=float(predictor.depth_factor),
                           min_depth=float(net.min_depth), max_depth=float(net.max_depth),
@@ -97,11 +101,12 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
     return source
 
 
-def _authors_size(folder: Path) -> bool:
+def _authors_size(folder: Path) -> tuple[int, int] | None:
+    """The training (height, width) ``encoder.pth`` records, or None."""
     from dipe.io import load_checkpoint
 
     state = load_checkpoint(folder / "encoder.pth")
-    return "height" in state and "width" in state
+    return (int(state["height"]), int(state["width"])) if "height" in state and "width" in state else None
 
 
 def _authors_pose(folder: Path) -> tuple[nn.Module | None, str | None, list[Any] | None]:

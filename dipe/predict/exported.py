@@ -15,6 +15,7 @@ Imports of the project: ``dipe.errors``, ``dipe.io`` (reading the JSON) and
 from __future__ import annotations
 
 import hashlib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -138,7 +139,9 @@ class ExportedModel:
 
         self.device = device or ("cuda" if torch.cuda.is_available() else "cpu")
         try:
-            self._module = torch.jit.load(str(self.path), map_location=self.device).eval()
+            with warnings.catch_warnings():  # torch.jit is deprecated, and still loads these files
+                warnings.filterwarnings("ignore", message=r".*torch\.jit\.\w+` is deprecated")
+                self._module = torch.jit.load(str(self.path), map_location=self.device).eval()
         except Exception as err:
             raise ExportedModelError(f"{self.path}: torch.jit.load cannot load it: {err}") from None
         self.runtime = f"torch.jit {torch.__version__}"
