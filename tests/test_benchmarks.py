@@ -167,3 +167,18 @@ def test_checkpoint_is_the_weights_and_both_adam_moments_and_loads_weights_only(
     assert result["per_epoch_s"] == pytest.approx(sum(p["wall_s"] for p in phases.values()))
     assert result["per_training_s"] == pytest.approx(result["per_epoch_s"] * result["epochs"])
     assert "MB" in checkpoint.report(result)
+
+
+def test_quick_inference_times_every_runtime_on_the_same_outputs(tmp_path):
+    """Eager, TorchScript and ONNX each get a figure, and the exported ones' depth is eager's."""
+    from benchmarks import inference
+
+    result = inference.run(common.Settings(out=tmp_path, quick=True))
+    (row,) = result["rows"]  # quick: 192x64, batch 1, one thread
+    assert (row["size"], row["batch"], row["threads"]) == ("192x64", 1, 1)
+    for name in inference.RUNTIMES:
+        assert row[name]["timing"]["wall"]["n"] == 2
+        assert row[name]["fps"] == pytest.approx(1 / row[name]["timing"]["wall"]["median"])
+    assert row["torchscript"]["max_rel_diff"] < 1e-4 and row["onnx"]["max_rel_diff"] < 1e-4
+    text = inference.report(result)
+    assert "192x64" in text and "onnx/eager" in text
