@@ -146,7 +146,7 @@ def test_an_authors_stereo_model_exports_metric_depth_at_a_given_size(exported, 
     from dipe.predict.exported import ExportedModel
 
     _, _, models = exported
-    folder = save_authors_checkpoint(models, tmp_path / "authors", 64, 128, use_stereo=True)
+    folder = save_authors_checkpoint(type(models)(depth=models.depth), tmp_path / "authors", 64, 128, use_stereo=True)
     assert cli_main(["export", "--checkpoint", str(folder), "--format", "torchscript", "--networks", "depth",
                      "--height", "96", "--width", "160", "--out", str(tmp_path / "out"), "--quiet"]) == 0
     assert not (tmp_path / "out" / "pose.pt").exists()
@@ -155,12 +155,25 @@ def test_an_authors_stereo_model_exports_metric_depth_at_a_given_size(exported, 
     assert output["scale"] == "metric" and output["units"] == "metres" and output["depth_factor"] == 5.4
     assert output["min_depth"] == pytest.approx(0.54) and output["max_depth"] == pytest.approx(540.0)
     assert meta["export_size"] == {"height": 96, "width": 160} and meta["training_size"] == {"height": 64, "width": 128}
-    assert set(meta["checkpoint"]["files"]) == {"encoder.pth", "depth.pth", "pose_encoder.pth", "pose.pth"}
+    assert set(meta["checkpoint"]["files"]) == {"encoder.pth", "depth.pth"}
     assert meta["checkpoint"]["files"]["depth.pth"] == hashlib.sha256((folder / "depth.pth").read_bytes()).hexdigest()
     x = np.random.default_rng(0).random((2, 3, 96, 160), dtype=np.float32)
     with torch.no_grad():
         eager = 5.4 * models.depth.predict_depth(torch.from_numpy(x)).numpy()
     assert rel_diff(ExportedModel(tmp_path / "out" / "depth.pt").run(x)[0], eager) < RTOL
+    # an authors' monocular folder with its pose network: the pose alone
+    mono = save_authors_checkpoint(models, tmp_path / "mono", 64, 128, use_stereo=False)
+    assert cli_main(["export", "--checkpoint", str(mono), "--format", "torchscript", "--networks", "pose",
+                     "--out", str(tmp_path / "pose"), "--quiet"]) == 0
+    assert not (tmp_path / "pose" / "depth.pt").exists()
+    meta = json.loads((tmp_path / "pose" / "pose.pt.json").read_text())
+    assert meta["input"]["pose_input"] == "pairs" and meta["input"]["frame_ids"] is None
+    pairs = np.random.default_rng(1).random((3, 6, 64, 128), dtype=np.float32)
+    with torch.no_grad():
+        axisangle, translation = models.pose(torch.from_numpy(pairs))
+    got = ExportedModel(tmp_path / "pose" / "pose.pt").run(pairs)
+    np.testing.assert_allclose(got[0], axisangle.numpy(), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(got[1], translation.numpy(), rtol=1e-4, atol=1e-6)
 
 
 def test_bad_sizes_missing_or_foreign_json_and_wrong_networks_are_named(exported, tmp_path, capsys):
@@ -210,3 +223,23 @@ def test_the_check_fails_on_a_changed_computation():
     pose = rng.normal(0, 0.01, (2, 1, 3)).astype(np.float32)
     assert compare([pose], [pose + 1e-8], "pose")["passed"]
     assert not compare([pose], [pose + 1e-4], "pose")["passed"]
+
+
+def test_the_deploy_docs_example_runs_with_neither_dipe_nor_torch(exported, smoke_frames, tmp_path):
+    """docs/deploy.md's onnxruntime example, in a process where ``import dipe`` and ``import torch``
+    fail, gives the eager network's depth of a real frame."""
+    from dipe.predict.model import prepare_batch
+
+    out, _, models = exported
+    text = (REPO / "docs" / "deploy.md").read_text()
+    example = text.split("```python deploy-example\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "example.py").write_text(example)
+    runner = ("import sys\nsys.modules['dipe'] = None\nsys.modules['torch'] = None\n"
+              "sys.argv = sys.argv[1:]\nexec(compile(open(sys.argv[0]).read(), sys.argv[0], 'exec'))\n")
+    proc = subprocess.run([sys.executable, "-c", runner, str(tmp_path / "example.py"), str(out / "depth.onnx"),
+                           str(smoke_frames[1]), str(tmp_path / "depth.npy")], cwd=tmp_path,
+                          capture_output=True, text=True, env={**os.environ, "PYTHONPATH": ""})
+    assert proc.returncode == 0, proc.stderr
+    with torch.no_grad():
+        eager = models.depth.predict_depth(prepare_batch([read_rgb(smoke_frames[1])], 64, 128))[0, 0].numpy()
+    assert rel_diff(np.load(tmp_path / "depth.npy"), eager) < RTOL

@@ -50,4 +50,6 @@ def main(args: argparse.Namespace) -> int:
                 else f"max absolute difference {r.check['max_abs_diff']:.1e}")
         print(f"{r.model} ({r.network}, {r.format}): checked against the eager model with "
               f"{r.check['runtime']} at batch sizes {r.check['batch_sizes']}, {diff}; {r.meta}")
+    if "pose" in args.networks and not any(r.network == "pose" for r in results):
+        print(f"{args.checkpoint}: no pose network (stereo or depth-supervised training); exported the depth network")
     return 0

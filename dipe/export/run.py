@@ -196,7 +196,7 @@ def export_checkpoint(checkpoint: str | Path, out: str | Path, formats: Sequence
         raise DipeInputError(f"export: unknown format or network {unknown or 'none given'}; formats are "
                              f"{', '.join(FORMAT_SUFFIX)}, networks {', '.join(NETWORKS)}")
     check_size(height, width)
-    source = load_source(checkpoint, height, width)
+    source = load_source(checkpoint, height, width, pose="pose" in networks)
     height = height or source.training_size[0]
     width = width or source.training_size[1]
     wanted = [n for n in networks if n == "depth" or source.pose is not None]

@@ -63,9 +63,11 @@ def _authors_record(folder: Path) -> dict[str, Any]:
             "files": files}
 
 
-def load_source(path: str | Path, height: int | None = None, width: int | None = None) -> ExportSource:
+def load_source(path: str | Path, height: int | None = None, width: int | None = None,
+                pose: bool = True) -> ExportSource:
     """The networks and record of the checkpoint at ``path`` (see the module docstring);
-    ``height``/``width`` only matter for an authors' folder that records no training size."""
+    ``height``/``width`` only matter for an authors' folder that records no training size;
+    ``pose=False``: the pose network is not read (``source.pose`` is None)."""
     from dipe.nets import OrdinalDepthNet
     from dipe.nets.weights import sha256_of
     from dipe.predict.model import load_predictor, resolve_checkpoint
@@ -79,12 +81,12 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
                                  "size (--height, --width)")
         predictor = load_predictor(resolved, "cpu", *((None, None) if training else (height, width)))
         record = _authors_record(resolved)
-        pose, pose_input, frame_ids = _authors_pose(resolved)
+        pose_net, pose_input, frame_ids = _authors_pose(resolved) if pose else (None, None, None)
     else:
         predictor = load_predictor(resolved, "cpu")
         training = (predictor.height, predictor.width)
         record = {"sha256": sha256_of(resolved)}
-        pose, pose_input, frame_ids = _our_pose(resolved)
+        pose_net, pose_input, frame_ids = _our_pose(resolved) if pose else (None, None, None)
     info = predictor.info
     record = {"path": str(resolved), "layout": info.get("layout"), **record,
               **{k: info[k] for k in ("supervision", "variant", "profile", "epoch", "step") if k in info}}
@@ -93,10 +95,9 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
                           scale=predictor.scale, depth_factor=float(predictor.depth_factor),
                           min_depth=float(net.min_depth), max_depth=float(net.max_depth),
                           training_size=training, checkpoint=record)
-    if pose is not None:
-        pose = pose.eval()
-        source.pose, source.pose_input = pose, pose_input
-        source.pose_frames, source.pose_outputs = pose.num_input_images, pose.decoder.num_outputs
+    if pose_net is not None:
+        source.pose, source.pose_input = pose_net.eval(), pose_input
+        source.pose_frames, source.pose_outputs = pose_net.num_input_images, pose_net.decoder.num_outputs
         source.frame_ids = frame_ids
     return source
 
@@ -112,6 +113,8 @@ def _authors_size(folder: Path) -> tuple[int, int] | None:
 def _authors_pose(folder: Path) -> tuple[nn.Module | None, str | None, list[Any] | None]:
     from dipe.nets import load_authors_checkpoint
 
+    if not ((folder / "pose_encoder.pth").is_file() and (folder / "pose.pth").is_file()):
+        return None, None, None
     pose = load_authors_checkpoint(folder).pose
     if pose is None:
         return None, None, None
