@@ -41,6 +41,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "claims": ("dipe.report.claims_cli", "the claims scorecard: each claim of the paper, tested"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
+    "export": ("dipe.export.cli", "export a trained model as TorchScript or ONNX (with a JSON of its I/O)"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
     "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
 }
