@@ -25,6 +25,7 @@ EXAMPLES = """examples:
   python -m dipe train --variant dipe --set train.epochs=2
   python -m dipe evaluate --variant dipe --protocol eigen
   python -m dipe predict --checkpoint runs/mini/dipe photo.jpg --out depth/
+  python -m dipe claims                               the claims scorecard from results/
   python -m dipe report readme                        rewrite README.md's generated blocks
 
 python -m dipe COMMAND --help describes a command's options."""
@@ -37,11 +38,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "pretrain": ("dipe.pretrain.cli", "pretrain the encoder's shared start (segmentation)"),
     "train": ("dipe.train.cli", "train a variant from params.yaml"),
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
-    "truth": ("dipe.truth.cli", "measure the paper's mechanism on the synthetic world's truth"),
-    "claims": ("dipe.report.claims_cli", "the claims scorecard: each claim of the paper, tested"),
+    "truth": ("dipe.truth.cli", "the paper's mechanism, measured on the world's truth"),
+    "claims": ("dipe.report.claims_cli", "the claims scorecard: the paper's claims, tested"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),
-    "export": ("dipe.export.cli", "export a trained model as TorchScript or ONNX (with a JSON of its I/O)"),
+    "export": ("dipe.export.cli", "export a trained model as TorchScript or ONNX"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
     "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
 }
