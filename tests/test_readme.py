@@ -67,6 +67,10 @@ def results(tmp_path):
 
 def test_headline_block_quotes_the_tables(results):
     text = render_block("headline", results)
+    assert "Over seeds" not in text  # the README leaves the seed comparisons to the scorecard
+    from dipe.report.headline import headline_markdown
+
+    full = headline_markdown(load_headline(results))
     dipe = next(ln for ln in text.splitlines() if ln.startswith("| DiPE (`dipe`)"))
     assert dipe.split(" | ")[1:3] == ["0.300; 0.290 ± 0.020 (3 seeds)", "0.112"]
     assert "⚠ failed training" in next(ln for ln in text.splitlines() if "`monodepth2_m`" in ln)
@@ -75,14 +79,23 @@ def test_headline_block_quotes_the_tables(results):
     assert "Reproduced under the `smoke` profile." in text
     # the seed verdict: 0.290 - 0.250 = 0.040 beyond the larger std 0.020
     assert ("Eigen, outlier masking: DiPE 0.290 ± 0.020 (3 seeds) against DiPE w/o outlier masking "
-            "0.250 ± 0.010 (3): DiPE is behind by 0.040, beyond the larger seed std (0.020).") in text
+            "0.250 ± 0.010 (3): DiPE is behind by 0.040, beyond the larger seed std (0.020).") in full
     assert max(len(ln) for ln in headline_text(load_headline(results)).splitlines()) <= 80
 
 
 def test_claims_block_is_the_scorecard_or_says_when_it_appears(results):
+    from dipe.report.claims import Claim, write_scorecard
+
     assert render_block("claims", results).strip() == CLAIMS_MISSING
-    (results / "tables" / "claims.md").write_text("# Claims\n\n## Table III\n\n| claim | verdict |\n")
-    assert render_block("claims", results) == "#### Table III\n\n| claim | verdict |\n"
+    rows = [Claim("table3.outlier", "DiPE beats its ablation", "Table III", "abs rel", "+0.01",
+                  "inconclusive", "seeds"),
+            Claim("mechanism.x", "Oncoming is nearer", "Sec. III-A", "s*", "0.47", "reproduced",
+                  "truth")]
+    write_scorecard(rows, results / "tables", "smoke")
+    block = render_block("claims", results).splitlines()
+    assert block[0].startswith("1 reproduced, 0 contradicted, 1 inconclusive, 0 not testable")
+    assert "| DiPE beats its ablation | Table III | **inconclusive** (seeds) |" in block
+    assert "| Oncoming is nearer | Sec. III-A | **reproduced** (truth) |" in block
     with pytest.raises(ValueError, match="unknown README block 'nope'"):
         render_block("nope", results)
 

@@ -153,8 +153,10 @@ def seed_verdicts(headline: Headline) -> list[str]:
     return out
 
 
-def headline_markdown(headline: Headline) -> str:
-    """A Markdown table (ours, the paper's, per column) and the notes that go with it."""
+def headline_markdown(headline: Headline, seed_sentences: bool = True) -> str:
+    """A Markdown table (ours, the paper's, per column) and the notes that go with it
+    (``seed_sentences``: with the sentences on the seed spread, which the README leaves to the
+    claims scorecard)."""
     header = ["Abs rel ↓"] + [f"{h}: {who}" for h, _, _ in COLUMNS for who in ("ours", "paper")]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     for variant, name, failed, cells in headline.rows:
@@ -165,7 +167,7 @@ def headline_markdown(headline: Headline) -> str:
              "mean ± std over them. Eigen: the Eigen test split (Tables I and III); background "
              "and dynamic objects: Table IV's regions. From "
              + ", ".join(f"`{s}`" for s in headline.sources) + "."]
-    verdicts = seed_verdicts(headline)
+    verdicts = seed_verdicts(headline) if seed_sentences else []
     if verdicts:
         notes.append("Over seeds (the paper's claim needs a difference beyond the seed spread):\n\n"
                      + "\n".join(f"- {v}" for v in verdicts))

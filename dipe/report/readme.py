@@ -5,8 +5,8 @@ quotes no number by hand. ``python -m dipe report readme`` rewrites the blocks;
 render (rerun the command after the pipeline).
 
 Blocks: ``headline`` (:mod:`dipe.report.headline`: DiPE and its main comparisons, ours beside
-the paper's) and ``claims`` (``results/tables/claims.md``, the scorecard of the paper's claims,
-with its title dropped and its headings moved below the README's section).
+the paper's) and ``claims`` (``results/tables/claims.csv``, the scorecard of the paper's claims,
+compact: each claim with its verdict; the figures behind each are in ``claims.md``).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from dipe.report.headline import headline_markdown, load_headline
 __all__ = ["BLOCKS", "block_pattern", "render_block", "render_readme", "update_readme",
            "CLAIMS_FILE", "CLAIMS_MISSING"]
 
-CLAIMS_FILE = "claims.md"
+CLAIMS_FILE = "claims.csv"
 CLAIMS_MISSING = ("The scorecard of the paper's claims appears here after `./run.sh repro` "
                   "(`results/tables/claims.md`), followed by `./run.sh python -m dipe report readme`.")
 
@@ -32,18 +32,21 @@ def block_pattern() -> re.Pattern[str]:
 
 
 def _headline(results_dir: Path) -> str:
-    return headline_markdown(load_headline(results_dir))
+    return headline_markdown(load_headline(results_dir), seed_sentences=False)
 
 
 def _claims(results_dir: Path) -> str:
+    from dipe.report.claims import VERDICTS, read_scorecard
+
     path = results_dir / "tables" / CLAIMS_FILE
     if not path.is_file():
         return CLAIMS_MISSING + "\n"
-    lines = path.read_text().strip("\n").splitlines()
-    if lines and lines[0].startswith("# "):
-        lines = lines[1:]
-    demoted = [("##" + line) if re.match(r"#{1,4} ", line) else line for line in lines]
-    return "\n".join(demoted).strip("\n") + "\n"
+    rows = read_scorecard(path)
+    counts = ", ".join(f"{sum(r.verdict == v for r in rows)} {v}" for v in VERDICTS)
+    lines = [f"{counts} ([the scorecard with our figures](results/tables/claims.md)).", "",
+             "| The paper's claim | Where | Verdict (evidence) |", "|---|---|---|"]
+    lines += [f"| {r.claim} | {r.source} | **{r.verdict}** ({r.evidence}) |" for r in rows]
+    return "\n".join(lines) + "\n"
 
 
 BLOCKS: dict[str, Callable[[Path], str]] = {"headline": _headline, "claims": _claims}
