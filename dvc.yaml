@@ -241,7 +241,7 @@ stages:
       - results/metrics
     params:
       - profile
-      - pipeline
+      - pipeline.replicates
     outs:
       - results/tables/claims.md:
           cache: false

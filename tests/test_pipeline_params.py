@@ -90,8 +90,8 @@ def test_every_evaluated_variant_is_trained_and_own_data_is_not(params):
 
 
 def test_notebook_stages_depend_on_the_metrics_they_read(dvc_stages):
-    reads = {"train_baselines": {"eigen", "benchmark"}, "ablations": {"eigen"},
-             "motion_patterns": {"regions"}, "odometry": {"odometry"},
+    reads = {"train_baselines": {"eigen", "benchmark", "truth"}, "ablations": {"eigen"},
+             "motion_patterns": {"regions", "truth"}, "odometry": {"odometry"},
              "cityscapes": {"cityscapes"}}
     paper = load_paper_numbers()
     written = {"train_baselines": ["I", "II"], "ablations": ["III", "f_sweep"],
@@ -99,7 +99,8 @@ def test_notebook_stages_depend_on_the_metrics_they_read(dvc_stages):
     for name, protocols in reads.items():
         deps = dvc_stages[name]["deps"]
         assert {d.split("/")[-1] for d in deps if d.startswith("results/metrics/")} == protocols
-        assert {paper.table(t).protocol for t in written[name]} == protocols
+        # the truth metrics give Tables I and IV the exact depth's rows (dipe.truth.floor)
+        assert {paper.table(t).protocol for t in written[name]} == protocols - {"truth"}
         outs = [next(iter(o)) for o in dvc_stages[name]["outs"]]
         for table_id in written[name]:
             number = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}.get(table_id, table_id)

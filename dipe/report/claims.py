@@ -38,7 +38,8 @@ from dipe.report.results import load_metrics, metric_interval, metric_value
 
 __all__ = ["VERDICTS", "Claim", "Evidence", "paired_verdict", "interval_verdict",
            "threshold_verdict", "CLAIMS", "build_scorecard", "scorecard_markdown",
-           "scorecard_csv", "write_scorecard", "load_evidence", "read_scorecard", "claims_section"]
+           "scorecard_csv", "write_scorecard", "load_evidence", "read_scorecard", "claims_section",
+           "CLAIM_VARIANTS"]
 
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not testable")
 
@@ -426,20 +427,25 @@ def scorecard_csv(rows: Sequence[Claim]) -> str:
     return buffer.getvalue()
 
 
-def load_evidence(results_dir: str | Path, params: Mapping[str, Any], profile: str,
+CLAIM_VARIANTS: dict[str, tuple[str, ...]] = {
+    "eigen": ("dipe", "baseline2_weighted", "baseline2_fullres_outlier"),
+    "regions": ("dipe", "baseline2_weighted", "monodepth2_s", "monodepth2_m"),
+    "odometry": ("odom_dipe_2", "odom_dipe_3", "odom_dipe_5"),
+    "cityscapes": ("cs_dipe", "cs_monodepth2", "cs_dipe_no_outlier"),
+}
+"""The rows the claims read, per protocol (with the seed replicates of any of them)."""
+
+
+def load_evidence(results_dir: str | Path, profile: str,
                   seeds: Mapping[str, Sequence[tuple[int, str]]]) -> Evidence:
-    """Read every metrics file the claims need from ``<results_dir>/metrics`` (and the truth and
-    ``<results_dir>/benchmarks/efficiency.json`` where present)."""
+    """Read the metrics files of :data:`CLAIM_VARIANTS` and their seed replicates from
+    ``<results_dir>/metrics`` (and the truth and ``<results_dir>/benchmarks/efficiency.json``
+    where present); an absent file reads as None (its claims: not testable)."""
     results_dir = Path(results_dir)
-    variants: set[str] = set()
-    for spec_variants in seeds.values():
-        variants |= {v for _, v in spec_variants}
-    protocols = ("eigen", "regions", "odometry", "cityscapes")
-    pipeline = (params.get("pipeline") or {}).get("evaluate") or {}
     metrics: dict[str, dict[str, Any]] = {}
-    for protocol in protocols:
-        listed = set(pipeline.get(protocol) or [])
-        metrics[protocol] = {v: load_metrics(results_dir, protocol, v).data for v in sorted(listed)}
+    for protocol, variants in CLAIM_VARIANTS.items():
+        wanted = set(variants) | {run for v in variants for _, run in seeds.get(v, [])}
+        metrics[protocol] = {v: load_metrics(results_dir, protocol, v).data for v in sorted(wanted)}
     truth_path = results_dir / "metrics" / "truth" / f"{profile}.json"
     truth = json.loads(truth_path.read_text()) if truth_path.is_file() else None
     if truth is not None and truth.get("skipped"):

@@ -35,7 +35,7 @@ def main(args: argparse.Namespace) -> int:
 
     params = load_params(args.params)
     cfg = load_config("dipe", args.profile, args.overrides, args.params)
-    evidence = load_evidence(cfg.results_dir, params, cfg.profile,
+    evidence = load_evidence(cfg.results_dir, cfg.profile,
                              seed_groups(params, args.profile, args.params))
     rows = build_scorecard(evidence)
     for path in write_scorecard(rows, cfg.results_dir / "tables", cfg.profile):
