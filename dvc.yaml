@@ -206,6 +206,48 @@ stages:
         - results/metrics/cityscapes/${item}.json:
             cache: false
 
+  # The paper's mechanism on the synthetic world's truth (dipe.truth): the photometric optimum of
+  # every object, what each mask keeps of each motion pattern at the true depth and ego-motion,
+  # the protocols applied to the exact depth (the evaluation floor), Fig. 3 by motion pattern.
+  # Under a profile on real data it only says that there is no truth.
+  truth:
+    cmd: python -m dipe truth --quiet
+    deps:
+      - data/prepared/${profile}.json
+      - runs/${profile}/dipe/snapshots
+      - dipe/truth
+      - dipe/masks.py
+      - dipe/photometric.py
+      - dipe/geometry.py
+      - dipe/evaluate
+      - dipe/metrics.py
+      - dipe/data
+      - dipe/config
+    params:
+      - profile
+      - method
+      - profiles.${profile}.train
+      - profiles.${profile}.evaluate
+    metrics:
+      - results/metrics/truth/${profile}.json:
+          cache: false
+
+  # The claims scorecard: each claim of the paper, the measurement that tests it, our figures
+  # and a verdict by a stated rule (dipe.report.claims), from every metrics file.
+  claims:
+    cmd: python -m dipe claims
+    deps:
+      - dipe/report
+      - results/metrics
+    params:
+      - profile
+      - pipeline.replicates
+    outs:
+      - results/tables/claims.md:
+          cache: false
+      - results/tables/claims.csv:
+          cache: false
+
   # The notebooks: each reads the metrics of its tables, writes them and its figures.
 
   train_baselines:
@@ -217,7 +259,9 @@ stages:
     deps:
       - notebooks/02_train_baselines.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/eigen
+      - results/metrics/truth
       - results/metrics/benchmark
       - runs/${profile}/dipe/checkpoints
       - runs/${profile}/baseline2/checkpoints
@@ -239,6 +283,10 @@ stages:
           cache: false
       - results/tables/table_2.tex:
           cache: false
+      - results/tables/variants_benchmark.md:
+          cache: false
+      - results/tables/variants_benchmark.csv:
+          cache: false
       - results/figures/fig4_qualitative_eigen.png:
           cache: false
 
@@ -251,8 +299,8 @@ stages:
     deps:
       - notebooks/03_ablations.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/eigen
-      - results/probes
       - runs/${profile}/dipe/snapshots
     params:
       - profile
@@ -260,6 +308,10 @@ stages:
       - pipeline.replicates
     outs:
       - results/notebooks/03_ablations.ipynb:
+          cache: false
+      - results/tables/variants_eigen.md:
+          cache: false
+      - results/tables/variants_eigen.csv:
           cache: false
       - results/tables/table_3.md:
           cache: false
@@ -286,6 +338,8 @@ stages:
       - notebooks/04_motion_patterns.ipynb
       - dipe/report
       - results/metrics/regions
+      - results/metrics/truth
+      - results/tables/claims.csv
       - runs/${profile}/dipe/checkpoints
       - runs/${profile}/baseline2/checkpoints
       - runs/${profile}/monodepth2_m/checkpoints
@@ -300,7 +354,17 @@ stages:
           cache: false
       - results/tables/table_4.tex:
           cache: false
+      - results/tables/variants_regions.md:
+          cache: false
+      - results/tables/variants_regions.csv:
+          cache: false
       - results/figures/fig5_qualitative_moving.png:
+          cache: false
+      - results/figures/mechanism_optimum.png:
+          cache: false
+      - results/figures/mechanism_kept.png:
+          cache: false
+      - results/figures/fig3_by_pattern.png:
           cache: false
 
   odometry:
@@ -312,6 +376,7 @@ stages:
     deps:
       - notebooks/05_odometry.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/odometry
     params:
       - profile
@@ -324,6 +389,10 @@ stages:
           cache: false
       - results/tables/table_5.tex:
           cache: false
+      - results/tables/variants_odometry.md:
+          cache: false
+      - results/tables/variants_odometry.csv:
+          cache: false
 
   cityscapes:
     cmd: >-
@@ -334,6 +403,7 @@ stages:
     deps:
       - notebooks/06_cityscapes.ipynb
       - dipe/report
+      - results/tables/claims.csv
       - results/metrics/cityscapes
       - runs/${profile}/cs_dipe/checkpoints
       - runs/${profile}/cs_baseline2/checkpoints
@@ -348,6 +418,10 @@ stages:
       - results/tables/table_6.csv:
           cache: false
       - results/tables/table_6.tex:
+          cache: false
+      - results/tables/variants_cityscapes.md:
+          cache: false
+      - results/tables/variants_cityscapes.csv:
           cache: false
       - results/figures/fig7_qualitative_cityscapes.png:
           cache: false

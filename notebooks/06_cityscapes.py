@@ -24,11 +24,22 @@ import matplotlib
 
 matplotlib.use("Agg")
 from dipe.report import findings
-from dipe.report.notebook import show_curves, show_grid, show_tables
+from dipe.report.notebook import show_curves, show_grid, show_tables, show_variants
 from dipe.report.stage import open_stage
 
 stage = open_stage(profile, results_dir)
-print(f"profile {stage.profile}: metrics from {stage.metrics_root}, writing to {stage.results}")
+print(f"profile {stage.profile}: metrics from {stage.relative(stage.metrics_root)}, "
+      f"writing to {stage.relative(stage.results)}")
+
+# %% [markdown]
+# The verdicts of the claims scorecard (`results/tables/claims.md`, `python -m dipe claims`) on
+# this stage's claims:
+
+# %%
+from dipe.report.claims import claims_section
+from dipe.report.notebook import show_markdown
+
+show_markdown(claims_section(stage.metrics_root / "tables" / "claims.csv", ['table6.']))
 
 # %% [markdown]
 # ## Validation curves
@@ -41,6 +52,13 @@ show_curves(stage, ["VI"])
 
 # %%
 tables = show_tables(stage, ["VI"])
+
+# %% [markdown]
+# Every other variant evaluated under this protocol, if any (a new variant in `params.yaml`
+# appears here beside the base row, with its overrides):
+
+# %%
+variants = show_variants(stage, "cityscapes")
 
 # %% [markdown]
 # ## What the numbers show

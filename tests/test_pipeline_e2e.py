@@ -7,7 +7,8 @@ notebook, and what they write: Tables I-VI and the f-sweep (md/csv/tex, ours bes
 Fig. 3 and the qualitative grids. To stay within the suite's time the copy trains only the variants
 that give every table at least one reproduced row and every figure its inputs (one step
 each); the other rows show "—", as they must when a metrics file is missing. Then a new variant
-in params.yaml makes `dvc status` name exactly its own train and evaluation stages.
+in params.yaml makes `dvc status` name exactly its own train and evaluation stages. A second
+`python -m dipe repro` right after the first runs no stage.
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ VARIANTS = ["dipe", "baseline2", "monodepth2_m", "benchmark_dipe", "odom_dipe_2"
 TABLES = ["table_1", "table_2", "table_3", "table_4", "table_5", "table_6", "table_f_sweep"]
 FIGURES = ["fig3_error_distribution.png", "fig4_qualitative_eigen.png",
            "fig5_qualitative_moving.png", "fig7_qualitative_cityscapes.png",
-           "data_contact_sheet.png"]
+           "data_contact_sheet.png", "mechanism_optimum.png", "mechanism_kept.png",
+           "fig3_by_pattern.png"]
 NEW_VARIANT = "dipe_f0750"
 
 
@@ -57,12 +59,27 @@ def _write_params(root: Path, params: dict) -> None:
     (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
 
 
+def _jobs() -> str:
+    """Two lanes (one core each), or one where only one core is usable."""
+    return str(min(2, len(os.sched_getaffinity(0))))
+
+
+def _dipe_repro(root: Path) -> subprocess.CompletedProcess:
+    """`./run.sh repro` in the copy: the training and evaluation stages in lanes, then `dvc repro`."""
+    return subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", _jobs(), "--", "--no-commit"],
+                          cwd=root, env=_env(root), capture_output=True, text=True)
+
+
+def _lane_stage_count(params: dict) -> int:
+    return len(params["pipeline"]["train"]) + sum(map(len, params["pipeline"]["evaluate"].values()))
+
+
 @pytest.fixture(scope="module")
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
     for name in _tracked_files():
-        if (name.startswith("results/") and not name.startswith("results/probes/")) or name == "dvc.lock":
-            continue  # the pipeline must produce its outputs itself (the probes are an input)
+        if name.startswith("results/") or name == "dvc.lock":
+            continue  # the pipeline must produce its outputs itself
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())
@@ -80,11 +97,12 @@ def smoke_repo(tmp_path_factory) -> Path:
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
     subprocess.run(["git", "add", "-A"], cwd=root, check=True)
     subprocess.run([*git, "commit", "-qm", "copy"], cwd=root, check=True)
-    # `./run.sh repro`: the training and evaluation stages in two lanes (one core each), then `dvc repro`
-    jobs = str(min(2, len(os.sched_getaffinity(0))))
-    run = subprocess.run([sys.executable, "-m", "dipe", "repro", "--jobs", jobs, "--", "--no-commit"],
-                         cwd=root, env=_env(root), capture_output=True, text=True)
+    jobs = _jobs()
+    run = _dipe_repro(root)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    lane_stages = _lane_stage_count(params)
+    assert f"repro: {lane_stages} of {lane_stages} training and evaluation stages stale" in run.stdout
+    assert "Running stage 'train_baselines'" in run.stdout + run.stderr  # the final `dvc repro`'s
     assert f"{len(params['pipeline']['train'])} training and " in run.stdout
     assert f"evaluation stages in {jobs} lane(s)" in run.stdout
     assert (root / "runs" / "repro-logs" / "eval_eigen@dipe.log").is_file()  # an evaluation ran in a lane
@@ -104,8 +122,12 @@ def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
                      for p in (smoke_repo / "results" / "metrics").rglob("*.json"))
     params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     expected = sorted([f"{p}/{v}.json" for p, vs in params["pipeline"]["evaluate"].items()
-                       for v in vs] + ["data/smoke.json"])
+                       for v in vs] + ["data/smoke.json", "truth/smoke.json"])
     assert metrics == expected
+    truth = json.loads((smoke_repo / "results" / "metrics" / "truth" / "smoke.json").read_text())
+    assert truth["mechanism"]["test"]["frames"] > 0 and truth["training"]["snapshots"] is not None
+    claims = (smoke_repo / "results" / "tables" / "claims.md").read_text()
+    assert "# Claims scorecard (profile `smoke`)" in claims and "**" in claims
 
 
 def test_every_table_has_reproduced_and_reported_values(smoke_repo):
@@ -116,7 +138,7 @@ def test_every_table_has_reproduced_and_reported_values(smoke_repo):
         rows = list(csv.DictReader(io.StringIO((tables / f"{name}.csv").read_text())))
         ours = [r for r in rows if r["source"] == "ours" and r["variant"] in VARIANTS]
         assert ours, name
-        values = [k for k in ours[0] if k not in ("table", "region", "method", "source", "variant")
+        values = [k for k in ours[0] if k not in ("table", "region", "method", "source", "variant", "training")
                   and not k.endswith(("_lo", "_hi", "_seed_mean", "_seed_std", "_seeds"))]
         # a reproduced number (not "—") in every reproduced row's first value column
         numeric = [r for r in ours if r[values[-1]] not in ("", None)]
@@ -124,7 +146,8 @@ def test_every_table_has_reproduced_and_reported_values(smoke_repo):
         if name != "table_f_sweep":  # the f-sweep is ours only: the paper prints no such table
             assert any(r["source"] == "paper" for r in rows), name
         tex = (tables / f"{name}.tex").read_text()
-        assert tex.count("\\\\\n") == text.count("\n| ")  # one LaTeX line per Markdown row
+        # one LaTeX line per Markdown row (Markdown has a second header over the other methods)
+        assert tex.count("\\\\\n") == text.count("\n| ") - ("Other methods" in text)
     assert "val_selection_cropped" in (tables / "table_2.md").read_text()
     assert "labelIds 24" in (tables / "table_6.md").read_text()
 
@@ -139,6 +162,23 @@ def test_figures_and_executed_notebooks(smoke_repo):
         assert outputs and not any(o.get("output_type") == "error" for o in outputs), stage
     ablations = (smoke_repo / "results" / "notebooks" / "03_ablations.ipynb").read_text()
     assert "DiPE's abs_rel is" in ablations  # the sentence computed from Table III
+    assert (smoke_repo / "results" / "tables" / "variants_eigen.md").is_file()
+    for stage in ["02_train_baselines", "03_ablations", "05_odometry", "06_cityscapes"]:
+        text = (smoke_repo / "results" / "notebooks" / f"{stage}.ipynb").read_text()
+        assert "PosixPath" not in text and "IPython.core.display" not in text, stage
+        assert str(smoke_repo) not in text, stage
+
+
+def test_a_second_repro_right_after_the_first_runs_no_stage(smoke_repo):
+    lock = (smoke_repo / "dvc.lock").read_bytes()
+    lanes = smoke_repo / "runs" / "repro-logs" / "lanes.json"
+    record = lanes.read_bytes()
+    run = _dipe_repro(smoke_repo)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    lane_stages = _lane_stage_count(yaml.safe_load((smoke_repo / "params.yaml").read_text()))
+    assert f"repro: 0 of {lane_stages} training and evaluation stages stale" in run.stdout, run.stdout
+    assert "Running stage" not in run.stdout + run.stderr, run.stdout  # neither pretrain nor the rest
+    assert (smoke_repo / "dvc.lock").read_bytes() == lock and lanes.read_bytes() == record
 
 
 def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):
