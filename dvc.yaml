@@ -11,6 +11,7 @@ stages:
     deps:
       - notebooks/01_data_prep.ipynb
       - dipe/report/scrub.py
+      - dipe/report/notebook.py
       - dipe/synthetic
       - dipe/data
       - dipe/config

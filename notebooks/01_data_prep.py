@@ -60,7 +60,7 @@ for name, count in summary.items():
 
 # %%
 from dipe.data import export_eigen_gt
-gt_path = export_eigen_gt(cfg)
+gt_path = export_eigen_gt(cfg, progress=False)
 print(os.path.relpath(gt_path, ROOT))
 
 # %% [markdown]
@@ -69,14 +69,14 @@ print(os.path.relpath(gt_path, ROOT))
 # The first Eigen test samples as the evaluation sees them (image, velodyne ground truth, motion-pattern labels), then, for the synthetic world, its exact dense depth and labels (0 background, 1 similar, 2 dissimilar, 3 slow, 4 pedestrian, 5 cyclist).
 
 # %%
-from IPython.display import Image, display
 from dipe.data.inventory import eval_contact_sheet
+from dipe.report.notebook import show_image
 sheet = eval_contact_sheet(cfg, RESULTS / "figures" / "data_contact_sheet.png")
-display(Image(filename=str(sheet)))
+show_image(sheet)
 if cfg.data.synthetic:  # the world's own truth: dense depth and labels of every pixel
     from dipe.synthetic.preview import contact_sheet
     world_sheet = contact_sheet(ROOT / cfg.data.root, RESULTS / "figures" / "synthetic_contact_sheet.png")
-    display(Image(filename=str(world_sheet)))
+    show_image(world_sheet)
 
 # %% [markdown]
 # ## Motion patterns in the test set
