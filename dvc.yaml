@@ -234,12 +234,14 @@ stages:
           cache: false
 
   # The claims scorecard: each claim of the paper, the measurement that tests it, our figures
-  # and a verdict by a stated rule (dipe.report.claims), from every metrics file.
+  # and a verdict by a stated rule (dipe.report.claims), from every metrics file and the
+  # committed efficiency benchmark.
   claims:
     cmd: python -m dipe claims
     deps:
       - dipe/report
       - results/metrics
+      - results/benchmarks/efficiency.json  # the efficiency claim (python -m benchmarks efficiency)
     params:
       - profile
       - pipeline.replicates

@@ -78,8 +78,9 @@ def _lane_stage_count(params: dict) -> int:
 def smoke_repo(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("repo")
     for name in _tracked_files():
-        if name.startswith("results/") or name == "dvc.lock":
-            continue  # the pipeline must produce its outputs itself
+        if (name.startswith("results/") and not name.startswith("results/benchmarks/")) \
+                or name == "dvc.lock":
+            continue  # the pipeline must produce its outputs itself (the benchmarks are an input)
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(REPO / name, root / name)
     params = yaml.safe_load((root / "params.yaml").read_text())
