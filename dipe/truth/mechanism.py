@@ -10,11 +10,11 @@ motion-pattern stage reports.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 import torch
 
+from dipe.evaluate.regions import KITTI_REGIONS
 from dipe.truth.frames import TruthFrame
 from dipe.truth.kept import MASK_NAMES, detection_counts, kept_counts, mask_decisions, share_interval
 from dipe.truth.optimum import SCALE_GRID, optimum_scales, region_curves, summarise_optima
@@ -25,10 +25,8 @@ __all__ = ["SKY_DEPTH", "PATTERNS", "MechanismAccumulator", "frame_regions"]
 SKY_DEPTH = 1.0e4
 """Depth (m) given to pixels without a surface (the sky) for warping: a rotation-only warp."""
 
-PATTERNS: dict[str, tuple[int, ...]] = {
-    "background": (0,), "dynamic": (1, 2, 3, 4, 5), "similar": (1,), "dissimilar": (2,),
-    "slow": (3,), "pedestrian": (4,), "cyclist": (5,)}
-"""Table IV's regions (the motion-pattern label values; ``dipe.evaluate.regions.KITTI_REGIONS``)."""
+PATTERNS: dict[str, tuple[int, ...]] = dict(KITTI_REGIONS)
+"""Table IV's regions as motion-pattern label values (``dipe.evaluate.regions.KITTI_REGIONS``)."""
 
 
 def frame_regions(motion: torch.Tensor, instance: torch.Tensor,
@@ -124,8 +122,3 @@ class MechanismAccumulator:
                 "scale_grid": {"low": float(self.scales[0]), "high": float(self.scales[-1]),
                                "count": int(len(self.scales))},
                 "outlier_bounds": {"lower": self.lower, "upper": self.upper}}
-
-
-def pattern_of(values: Mapping[str, tuple[int, ...]], label: int) -> str | None:
-    """The first pattern name whose label values hold ``label``."""
-    return next((name for name, vals in values.items() if label in vals), None)
