@@ -21,7 +21,7 @@ import numpy as np
 from dipe.data import eval_samples
 from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, valid_mask
 from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
-from dipe.truth.frames import truth_file
+from dipe.truth.frames import read_drive_truth
 
 __all__ = ["FLOOR_KINDS", "exact_depth_maps", "network_size", "evaluation_floor"]
 
@@ -61,8 +61,7 @@ def evaluation_floor(cfg: Any, bootstrap_samples: int = 0, seed: int = 0) -> dic
         drive = folder.split("/")[-1]
         if drive not in cache:
             cache.clear()
-            with np.load(truth_file(cfg, drive)) as archive:
-                cache[drive] = archive["depth"]
+            cache[drive] = read_drive_truth(cfg, drive, ("depth",), sample.name)["depth"]
         exact = cache[drive][int(frame)].astype(np.float32)
         if exact.shape != sample.depth_gt.shape:
             raise ValueError(f"{sample.name}: exact depth {exact.shape} and ground truth "

@@ -21,7 +21,7 @@ from dipe.data.datasets import build_source
 from dipe.data.errors import DataError
 from dipe.data.images import prepare_image, read_rgb
 
-__all__ = ["TruthFrame", "truth_file", "truth_frames", "pick_lines"]
+__all__ = ["TruthFrame", "truth_file", "read_drive_truth", "truth_frames", "pick_lines"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,19 @@ class TruthFrame:
 def truth_file(cfg: Any, drive: str) -> Path:
     """The world's truth of a KITTI drive: ``<data root>/truth/kitti_raw/<drive>.npz``."""
     return cfg.data_path("truth") / "kitti_raw" / f"{drive}.npz"
+
+
+def read_drive_truth(cfg: Any, drive: str, keys: Sequence[str], where: str = "") -> dict[str, np.ndarray]:
+    """The arrays ``keys`` of a drive's truth file, each decompressed once (an ``.npz`` key
+    decompresses its whole array on every access). ``where``: the split line asking, for the
+    DataError raised when the world has no truth (``synthetic.truth: false``, or real data)."""
+    path = truth_file(cfg, drive)
+    if not path.is_file():
+        raise DataError(f"{path}: no truth" + (f" for {where}" if where else "")
+                        + " (the synthetic world writes it with synthetic.truth: true; real "
+                        "datasets have none)")
+    with np.load(path) as archive:
+        return {key: archive[key] for key in keys}
 
 
 def pick_lines(count: int, wanted: int) -> list[int]:
@@ -75,13 +88,9 @@ def truth_frames(cfg: Any, split: str, max_frames: int = 0,
         folder, frame = line.fields[0], int(line.fields[1])
         drive = folder.split("/")[-1]
         if drive not in cache:
-            path = truth_file(cfg, drive)
-            if not path.is_file():
-                raise DataError(f"{path}: no truth for {line.where()} (the synthetic world writes it "
-                                "with synthetic.truth: true; real datasets have none)")
             cache.clear()
-            with np.load(path) as archive:  # each key decompresses its whole array: read once
-                cache[drive] = {key: archive[key] for key in ("depth", "motion", "instance", "pose", "K")}
+            cache[drive] = read_drive_truth(cfg, drive, ("depth", "motion", "instance", "pose", "K"),
+                                            line.where())
         truth = cache[drive]
         count = len(truth["pose"])
         if not all(0 <= frame + o < count for o in offsets):

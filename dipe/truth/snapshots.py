@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from dipe.data.datasets import build_source
-from dipe.truth.frames import truth_file
+from dipe.truth.frames import read_drive_truth
 
 __all__ = ["snapshot_files", "snapshot_patterns"]
 
@@ -35,8 +35,7 @@ def _sample_labels(cfg: Any, index: int, height: int, width: int) -> tuple[str, 
     folder, frame, side = line.fields[0], int(line.fields[1]), line.fields[-1]
     if side != "l":
         return line.text, None
-    with np.load(truth_file(cfg, folder.split("/")[-1])) as archive:
-        motion = archive["motion"][frame]
+    motion = read_drive_truth(cfg, folder.split("/")[-1], ("motion",), line.where())["motion"][frame]
     return line.text, cv2.resize(motion.astype(np.uint8), (width, height), interpolation=cv2.INTER_NEAREST)
 
 
