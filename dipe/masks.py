@@ -17,6 +17,8 @@ Shapes: ``errors`` (B,S,H,W) is one photometric error map ``P_s`` per source vie
 - :func:`outlier_mask` (Eqs. 1-3): ``μ - lσ < P_s < μ + uσ``, strict, with μ and σ the mean and
   the standard deviation (torch's unbiased default, divided by n - 1, as the authors' code) of the
   errors of **all source maps of a sample together**.
+- :func:`resized_mask`: a mask given at another size (the ``oracle`` mask of the synthetic world's
+  truth, :func:`dipe.data.truth.oracle_keep`) at the errors' size, by nearest neighbour.
 - :func:`identity_automask` (Monodepth2): the identity errors ``PE(I_t, I_s)`` plus a 1e-5
   Gaussian tie-breaker join the per-pixel minimum; source s counts where ``P_s`` is below the
   smallest (noisy) identity error, i.e. where a reprojection wins.
@@ -40,6 +42,7 @@ __all__ = [
     "outlier_mask",
     "IdentityAutomask",
     "identity_automask",
+    "resized_mask",
 ]
 
 
@@ -149,3 +152,14 @@ def identity_automask(errors: torch.Tensor, identity_errors: torch.Tensor, noise
     mask = errors < identity_min
     identity_wins = ~mask.any(dim=1, keepdim=True)
     return IdentityAutomask(mask=mask, identity_wins=identity_wins, identity_min=identity_min)
+
+
+@torch.no_grad()
+def resized_mask(mask: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """A (B,S,H,W) bool mask at (h,w) = ``size`` by nearest neighbour (the same tensor when the
+    size matches)."""
+    if mask.dim() != 4:
+        raise ValueError(f"mask has shape {tuple(mask.shape)}: expected (B,S,H,W)")
+    if tuple(mask.shape[-2:]) == tuple(size):
+        return mask.bool()
+    return torch.nn.functional.interpolate(mask.float(), size=tuple(size), mode="nearest") > 0.5

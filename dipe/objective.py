@@ -215,11 +215,14 @@ class MaskResult(NamedTuple):
 def combine_masks(errors: torch.Tensor, grid: torch.Tensor, identity: Optional[torch.Tensor],
                   names: Sequence[str], outlier_lower: float, outlier_upper: float,
                   outlier_enabled: bool, outlier_stats: bool,
-                  generator: Optional[torch.Generator] = None) -> MaskResult:
+                  generator: Optional[torch.Generator] = None,
+                  oracle_keep: Optional[torch.Tensor] = None) -> MaskResult:
     """The masks ``names`` (a subset of ``config.MASK_NAMES``) on errors (B,S,h,w) with grid
     (B,S,h,w,2) and identity errors (B,S,h,w) (needed by ``auto`` and ``identity_automask``).
     ``outlier_enabled=False`` leaves the outlier mask out of ``keep``; ``outlier_stats`` computes
-    the outlier statistics even when ``outlier`` is not among ``names`` (for the report)."""
+    the outlier statistics even when ``outlier`` is not among ``names`` (for the report).
+    ``oracle_keep`` (B,S,H,W) bool at any size (needed by ``oracle``): the truth's pixels that are
+    neither moving nor hidden in the source, resized to (h,w) by nearest neighbour."""
     batch, num_sources = errors.shape[:2]
     keep = torch.ones_like(errors, dtype=torch.bool)
     fractions: dict[str, torch.Tensor] = {}
@@ -235,6 +238,14 @@ def combine_masks(errors: torch.Tensor, grid: torch.Tensor, identity: Optional[t
         elif name == "identity_automask":
             automask = masks.identity_automask(errors, identity, IDENTITY_NOISE, generator)
             m, identity_min = automask.mask, automask.identity_min
+        elif name == "oracle":
+            if oracle_keep is None:
+                raise ValueError("the oracle mask needs the batch's 'oracle_keep' (the synthetic "
+                                 "world's truth: dipe.data.truth.oracle_keep)")
+            m = masks.resized_mask(oracle_keep, errors.shape[-2:])
+            if m.shape != errors.shape:
+                raise ValueError(f"oracle_keep {tuple(oracle_keep.shape)} does not match the "
+                                 f"errors {tuple(errors.shape)} (B,S,h,w)")
         else:  # outlier: applied below so that its statistics are always available
             continue
         fractions[name] = _fraction(m)
@@ -342,7 +353,8 @@ class DiPEObjective:
     # --------------------------------------------------------------------------------------
     def __call__(self, target: Sequence[torch.Tensor], sources: Mapping[Hashable, Sequence[torch.Tensor]],
                  disparities: Sequence[torch.Tensor], transforms: Mapping[Hashable, torch.Tensor],
-                 K: torch.Tensor, outlier_enabled: bool = True) -> ObjectiveOutput:
+                 K: torch.Tensor, outlier_enabled: bool = True,
+                 oracle_keep: Optional[torch.Tensor] = None) -> ObjectiveOutput:
         self._check(target, sources, disparities, transforms, K)
         ids = list(sources.keys())
         full_shape = tuple(target[0].shape[-2:])
@@ -374,7 +386,8 @@ class DiPEObjective:
                                   self.min_depth, self.max_depth, self.alpha, stats)
             mask = combine_masks(warped.errors, warped.grid, identity, self.masks,
                                  self.outlier_lower, self.outlier_upper, outlier_enabled,
-                                 outlier_stats=r == 0, generator=self.generator)
+                                 outlier_stats=r == 0, generator=self.generator,
+                                 oracle_keep=oracle_keep)
             term = self.photometric_term(warped.errors, mask)
             smooth = smoothness_loss(disparities[r], target[r])
             weighted_term = self.eta * self.weights[r] * term

@@ -96,7 +96,7 @@ def setting(default: Any, **meta: Any) -> Any:
     return field(default=default, metadata=meta)
 
 
-MASK_NAMES = ("principled", "auto", "min_reprojection", "outlier", "identity_automask")
+MASK_NAMES = ("principled", "auto", "min_reprojection", "outlier", "identity_automask", "oracle")
 """Masks the objective knows. ``identity_automask`` is Monodepth2's automasking (identity
 reprojection with a 1e-5 random tie-breaker inside the per-pixel minimum); ``auto`` is the paper's
 Eq. 9, per source map."""

@@ -17,6 +17,11 @@ An item (see docs/contracts.md, "Data"); its images are uint8 (0..255) and becom
   convention, ``method.stereo_baseline: monodepth2``) or the calibrated baseline (``metric``);
 - depth supervision: ``"depth_target"`` (1,H,W) sparse metric depth, 0 = none;
 - ``with_depth``: ``"depth_gt"`` (1,H0,W0) metres, 0 = none;
+- ``oracle`` (the synthetic world's truth, ``method.masks`` ``oracle``): ``"oracle_keep"``
+  (S,H,W) bool, per source the pixels neither moving nor hidden in it (:func:`dipe.data.truth.oracle_keep`),
+  flipped with the sample;
+- ``with_truth`` (validation on the synthetic world): the target's exact ``"truth_depth"``
+  (1,H0,W0) float32 metres (0 = sky) and motion-pattern labels ``"motion_gt"`` (1,H0,W0) uint8;
 - ``"index"``: int; ``"flipped"``: bool.
 
 OpenCV threads are off in this process and in every worker (``worker_init_fn``), so several
@@ -44,11 +49,12 @@ from dipe.data.kitti import KittiRawSource
 from dipe.data.odometry import OdometrySource
 from dipe.data.source import FrameSource
 from dipe.data.splits import SPLIT_FILES, read_split_file, split_files
+from dipe.data.truth import DriveTruth, oracle_keep
 
 cv2.setNumThreads(0)
 
 __all__ = ["FrameDataset", "DatasetOptions", "MONODEPTH2_STEREO_BASELINE", "build_dataset", "build_source", "worker_init_fn",
-           "averaged_intrinsics", "fixed_intrinsics", "DATASET_ROOTS"]
+           "averaged_intrinsics", "fixed_intrinsics", "has_truth", "DATASET_ROOTS"]
 
 MONODEPTH2_STEREO_BASELINE = 0.1
 """Monodepth2 trains stereo with this nominal baseline (its evaluation multiplies depth by 5.4)."""
@@ -84,6 +90,8 @@ class DatasetOptions:
     stereo_baseline: float | None = MONODEPTH2_STEREO_BASELINE  # None: the calibrated baseline
     resize: str = "lanczos"  # data.resize: lanczos | area
     K_normalised: tuple[tuple[float, ...], ...] | None = None
+    oracle: bool = False  # "oracle_keep" from the world's truth
+    with_truth: bool = False  # "truth_depth", "motion_gt" from the world's truth
 
 
 def _channels_first(images: np.ndarray) -> torch.Tensor:
@@ -95,14 +103,19 @@ class FrameDataset(Dataset):
     """Training/validation items of one split, from any FrameSource (one code path for every
     format, the synthetic world included)."""
 
-    def __init__(self, source: FrameSource, options: DatasetOptions, cache_bytes: int = 0) -> None:
+    def __init__(self, source: FrameSource, options: DatasetOptions, cache_bytes: int = 0,
+                 truth: DriveTruth | None = None) -> None:
         """``cache_bytes``: memory for frames read once and kept as their network-size pyramids
-        (``dipe.data.frame_cache``; items are the same bytes with or without it; 0: off)."""
+        (``dipe.data.frame_cache``; items are the same bytes with or without it; 0: off).
+        ``truth``: the world's truth reader, needed by ``options.oracle`` and ``with_truth``."""
         if options.offsets[0] != 0:
             raise ValueError(f"FrameDataset: the first frame must be the target 0, got {options.offsets}")
+        if (options.oracle or options.with_truth) and truth is None:
+            raise ValueError("FrameDataset: options.oracle / with_truth need the world's truth reader")
         self.source = source
         self.options = options
         self.cache = FrameCache(cache_bytes)
+        self.truth = truth
 
     def __len__(self) -> int:
         return len(self.source)
@@ -213,7 +226,31 @@ class FrameDataset(Dataset):
                 item["depth_target"] = torch.from_numpy(target[None])
             if opts.with_depth:
                 item["depth_gt"] = torch.from_numpy(np.ascontiguousarray(depth, np.float32)[None])
+
+        if opts.oracle or opts.with_truth:
+            item.update(self._truth_entries(index, size, flip))
         return item
+
+    def _truth_entries(self, index: int, size: tuple[int, int], flip: bool) -> dict[str, torch.Tensor]:
+        """The item's ``oracle_keep`` and / or ``truth_depth``, ``motion_gt`` (module docstring)."""
+        opts, line = self.options, self.source.line(index)
+        folder, frame, side = line.fields[0], int(line.fields[1]), line.fields[-1]
+        offsets = opts.offsets if opts.oracle else (0,)
+        depth, motion, poses, K = self.truth.frames(folder, side, [frame + o for o in offsets], line.where())
+        if depth.shape[1:] != (size[1], size[0]):
+            raise DataError(f"{self.truth.path(folder)}: truth is {depth.shape[2]}x{depth.shape[1]}, "
+                            f"the image of {line.where()} {size[0]}x{size[1]}")
+        out: dict[str, torch.Tensor] = {}
+        if opts.oracle:
+            out["oracle_keep"] = torch.from_numpy(
+                oracle_keep(depth, motion, poses, K, opts.height, opts.width, flip))
+        if opts.with_truth:
+            target_depth, target_motion = depth[0], motion[0]
+            if flip:
+                target_depth, target_motion = target_depth[:, ::-1], target_motion[:, ::-1]
+            out["truth_depth"] = torch.from_numpy(np.ascontiguousarray(target_depth)[None])
+            out["motion_gt"] = torch.from_numpy(np.ascontiguousarray(target_motion)[None])
+        return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -312,12 +349,21 @@ def fixed_intrinsics(cfg: Any) -> tuple[tuple[float, ...], ...] | None:
     return None
 
 
+def has_truth(cfg: Any, dataset: str | None = None) -> bool:
+    """Whether ``cfg`` reads the synthetic world's KITTI drives with their truth files."""
+    dataset = dataset or split_dataset(cfg)
+    return (bool(cfg.data.synthetic) and bool(cfg.synthetic.truth)
+            and dataset in ("kitti_eigen_zhou", "kitti_eigen_full", "kitti_benchmark"))
+
+
 def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth: bool = False) -> FrameDataset:
     """The torch Dataset of ``split`` ("train" | "val" | "test") for ``cfg``.
 
     ``augment`` defaults to True for "train" only (``cfg.train.jitter`` / ``cfg.train.flip`` say
     which). The test split gives target frames only. Every frame, neighbour and partner a sample
-    needs is checked to exist before this returns.
+    needs is checked to exist before this returns. Training items carry ``oracle_keep`` where
+    ``method.masks`` has ``oracle``; validation items with depth on the synthetic world's KITTI
+    drives carry the truth (``truth_depth``, ``motion_gt``) for the per-pattern curves.
     """
     if split not in ("train", "val", "test"):
         raise ValueError(f"build_dataset: split must be train, val or test, got {split!r}")
@@ -338,8 +384,15 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         resize=cfg.data.resize,
         stereo_baseline=MONODEPTH2_STEREO_BASELINE if method.stereo_baseline == "monodepth2" else None,
         K_normalised=fixed_intrinsics(cfg),
+        oracle="oracle" in method.masks and split == "train",
+        with_truth=split == "val" and with_depth and has_truth(cfg),
     )
+    if options.oracle and not has_truth(cfg):
+        raise DataError(f"variant {cfg.variant!r}: method.masks has 'oracle', which needs the synthetic "
+                        f"world's KITTI drives with truth (data.synthetic and synthetic.truth: true; "
+                        f"dataset {split_dataset(cfg)!r}, profile {cfg.profile!r})")
+    truth = DriveTruth(cfg.data_path("truth") / "kitti_raw") if options.oracle or options.with_truth else None
     source.check(options.offsets, stereo=options.stereo, depth=options.depth_target or with_depth)
     # each process that reads (the main one, or every DataLoader worker) has its own cache
     cache_bytes = int(cfg.data.frame_cache_mib * 2**20) // max(1, cfg.data.num_workers)
-    return FrameDataset(source, options, cache_bytes=cache_bytes)
+    return FrameDataset(source, options, cache_bytes=cache_bytes, truth=truth)

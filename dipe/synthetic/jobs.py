@@ -94,7 +94,7 @@ def drive_world(syn: SyntheticConfig, drive: DrivePlan) -> World:
     k = syn.kitti
     times = _frame_times(syn.seed, "kitti_times", (drive.index,), drive.frames, k.frame_rate, 0.002)
     spec = WorldSpec(tuple(times), k.ego_speed, syn.agents, urban=False, sharp_turns=0.35,
-                     guarantee_patterns=drive.role == "test")
+                     guarantee_patterns=drive.role in ("test", "val"))
     return build_world(seed_sequence(syn.seed, "kitti_world", drive.index), spec)
 
 
@@ -131,7 +131,8 @@ class KittiDriveJob:
         gt_root = lay.kitti_depth / "data_depth_annotated" / dr.benchmark / dr.folder / "proj_depth" / "groundtruth"
         sel_root = lay.kitti_depth / "depth_selection" / "val_selection_cropped"
         test_index = {f: dr.test_index0 + j for j, f in enumerate(dr.test_frames)}
-        truth = {"depth": [], "motion": [], "semantic": [], "instance": [], "pose": []}
+        truth = {"depth": [], "motion": [], "semantic": [], "instance": [], "pose": [],
+                 "depth_right": [], "motion_right": [], "pose_right": []}
         stats: dict = {"frames": dr.frames}
         test_stats: dict = {}
         gains = {c: exposure_gains(dr.frames, syn.realism.exposure_jitter,
@@ -165,11 +166,14 @@ class KittiDriveJob:
                 _stats_add(test_stats, left, np.isfinite(left.depth) & (left.depth < 80.0))
             if i in dr.selection:
                 self._write_selection(sel_root, dr, i, left_img, left.depth, fov[2], points, T_cv[2], cam)
-            truth["depth"].append(np.minimum(np.where(np.isfinite(left.depth), left.depth, 0.0), 6e4).astype(np.float16))
+            truth["depth"].append(_truth_depth(left.depth))
             truth["motion"].append(left.motion)
             truth["semantic"].append(left.semantic)
             truth["instance"].append(left.instance.astype(np.uint16))
             truth["pose"].append(T_w2)
+            truth["depth_right"].append(_truth_depth(frames[3].depth))
+            truth["motion_right"].append(frames[3].motion)
+            truth["pose_right"].append(T_w3)
         stamps = _timestamps(world.times, dr.date)
         for sub in ("image_02", "image_03", "velodyne_points"):
             fmt.write_text(base / sub / "timestamps.txt", stamps)
@@ -177,7 +181,10 @@ class KittiDriveJob:
             np.savez_compressed(_truth_path(lay, "kitti_raw", dr.folder),
                                 depth=np.stack(truth["depth"]), motion=np.stack(truth["motion"]),
                                 semantic=np.stack(truth["semantic"]), instance=np.stack(truth["instance"]),
-                                pose=np.stack(truth["pose"]), K=rig.K, times=world.times)
+                                pose=np.stack(truth["pose"]), K=rig.K, times=world.times,
+                                depth_right=np.stack(truth["depth_right"]),
+                                motion_right=np.stack(truth["motion_right"]),
+                                pose_right=np.stack(truth["pose_right"]))
         stats["agents"] = _agent_counts(world)
         return {"kind": "kitti", "drive": dr.folder, "role": dr.role, "stats": stats, "test_stats": test_stats}
 
@@ -199,6 +206,11 @@ class KittiDriveJob:
         K[1, 2] -= top
         fmt.write_text(root / "intrinsics" / f"{prefix}_image_{name}_image_02.txt",
                        " ".join(f"{v:.6e}" for v in K.ravel()) + "\n")
+
+
+def _truth_depth(depth: np.ndarray) -> np.ndarray:
+    """A camera's depth as the truth file stores it: float16 metres, 0 where no surface (sky)."""
+    return np.minimum(np.where(np.isfinite(depth), depth, 0.0), 6e4).astype(np.float16)
 
 
 def _truth_path(layout: Layout, group: str, name: str):

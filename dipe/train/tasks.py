@@ -79,7 +79,8 @@ class MonoTask(TrainingModule):
         target = [c[:, 0] for c in color]
         sources = {fid: [c[:, i] for c in color] for i, fid in enumerate(frame_ids) if fid != 0}
         return self.objective(target=target, sources=sources, disparities=disparities,
-                              transforms=transforms, K=batch["K"], outlier_enabled=outlier_enabled)
+                              transforms=transforms, K=batch["K"], outlier_enabled=outlier_enabled,
+                              oracle_keep=batch.get("oracle_keep"))
 
 
 class StereoTask(TrainingModule):

@@ -9,6 +9,13 @@ its disparity, pixels count where ``min_depth < gt < max_depth`` (``evaluate.min
 evaluation has no crop), monocular predictions are median-scaled per image (stereo and
 depth-supervised ones are metric already), then clamped to [min_depth, max_depth]; the per-image
 metrics are averaged over images.
+
+On the synthetic world the validation items also carry the exact depth and the motion-pattern
+labels of the target (``truth_depth``, ``motion_gt``): the curves then show, per motion pattern
+of :data:`VALIDATION_PATTERNS`, the abs rel and the signed median log ratio (+ = too far) against
+the exact depth, scaled as the region protocol scales (one median ratio per image over the
+background; :class:`dipe.evaluate.regions.RegionProtocol`), as ``<pattern>/abs_rel`` and
+``<pattern>/bias``. These are logged, never used to select a checkpoint.
 """
 
 from __future__ import annotations
@@ -21,7 +28,10 @@ import torch.nn.functional as F
 from torch.utils.data import default_collate
 from tqdm import tqdm
 
-__all__ = ["collate", "image_depth_errors", "validate"]
+__all__ = ["VALIDATION_PATTERNS", "collate", "image_depth_errors", "pattern_metrics", "validate"]
+
+VALIDATION_PATTERNS = ("background", "dynamic", "similar", "dissimilar")
+"""The motion patterns of Table IV whose curves validation logs (regions of ``KITTI_REGIONS``)."""
 
 
 def collate(items: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -58,6 +68,18 @@ def image_depth_errors(depth_gt: torch.Tensor, pred: torch.Tensor, median_scalin
     return depth_errors(g, scale_and_clamp(p, scale, min_depth, max_depth))
 
 
+def pattern_metrics(protocol: Any) -> dict[str, float]:
+    """``<pattern>/abs_rel`` and ``<pattern>/bias`` (median log ratio) of a fed RegionProtocol;
+    a pattern without pixels is left out."""
+    out: dict[str, float] = {}
+    for name, entry in protocol.summary()["regions"].items():
+        if entry["metrics"] is None:
+            continue
+        out[f"{name}/abs_rel"] = float(entry["metrics"]["abs_rel"])
+        out[f"{name}/bias"] = float(entry["bias"]["median_log_ratio"])
+    return out
+
+
 @torch.no_grad()
 def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.device, *,
              median_scaling: bool, min_depth: float = 1e-3, max_depth: float = 80.0,
@@ -66,7 +88,9 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
     """Mean depth metrics over ``batches`` (collated validation items with ``"depth_gt"``, list or
     (B,1,H0,W0)), or the mean objective ``"loss"`` where items have no ``"depth_gt"``.
     ``module`` is the unwrapped training module; it is put in eval mode and back in train mode
-    afterwards."""
+    afterwards. Items with ``truth_depth`` and ``motion_gt`` add the per-pattern metrics
+    (:func:`pattern_metrics`)."""
+    from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
     from dipe.train.tasks import to_device
 
     was_training = module.training
@@ -74,6 +98,9 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
     sums: dict[str, float] = {}
     images = 0
     loss_sum, loss_count = 0.0, 0
+    patterns = RegionProtocol(regions={name: KITTI_REGIONS[name] for name in VALIDATION_PATTERNS},
+                              scaling="median" if median_scaling else "none",
+                              min_depth=min_depth, max_depth=max_depth, crop=crop)
     try:
         for batch in tqdm(batches, total=total, desc="validate", leave=False, disable=not progress):
             batch = to_device(batch, device)
@@ -91,9 +118,15 @@ def validate(module: Any, batches: Iterable[Mapping[str, Any]], device: torch.de
                 images += 1
                 for key, value in errors.items():
                     sums[key] = sums.get(key, 0.0) + value
+                if "motion_gt" in batch:
+                    depth = pred[b].reshape(pred.shape[-2:]).float().cpu().numpy() * depth_scale
+                    patterns.add(batch["truth_depth"][b][0].cpu().numpy(), depth,
+                                 batch["motion_gt"][b][0].cpu().numpy())
     finally:
         module.train(was_training)
     metrics = {key: value / images for key, value in sums.items()}
+    if patterns.names:
+        metrics.update(pattern_metrics(patterns))
     if loss_count:
         metrics["loss"] = loss_sum / loss_count
     return metrics

@@ -1,0 +1,126 @@
+# The study: DiPE against DiPE w/o outlier masking at 4x the default length, five seeds each,
+# paired by seed, with the oracle mask and two references (params.yaml: `study`, profile
+# `study`). Its own pipeline, apart from the default one: `./run.sh repro --study` (or
+# `dvc repro study/dvc.yaml`) trains what is missing, resuming any run that was interrupted, and
+# writes results/study/. Commands run at the repository root (wdir: ..).
+vars:
+  - ../params.yaml
+
+stages:
+  # One training per run <variant>_seed<N>: study.paired x study.seeds, and study.single at seed 0
+  study_train:
+    matrix:
+      variant: ${study.paired}
+      seed: ${study.seeds}
+    wdir: ..
+    cmd: python -m dipe train --profile study --variant ${item.variant}_seed${item.seed} --restart-if-changed
+    deps: &train_deps
+      - data/prepared/mini.json
+      - runs/mini/pretrain
+      - dipe/train
+      - dipe/optim.py
+      - dipe/nets
+      - dipe/data
+      - dipe/objective.py
+      - dipe/masks.py
+      - dipe/photometric.py
+      - dipe/geometry.py
+      - dipe/config
+      - dipe/evaluate/eigen.py
+      - dipe/evaluate/regions.py  # validation's per-pattern curves
+      - dipe/metrics.py
+    params: &train_params
+      - method
+      - variants.${item.variant}
+      - profiles.mini
+      - profiles.study
+    outs:
+      - runs/study/${item.variant}_seed${item.seed}/checkpoints: {cache: false, persist: true}
+      - runs/study/${item.variant}_seed${item.seed}/done.json: {cache: false, persist: true}
+      - runs/study/${item.variant}_seed${item.seed}/dvclive: {cache: false, persist: true}
+
+  study_train_single:
+    foreach: ${study.single}
+    do:
+      wdir: ..
+      cmd: python -m dipe train --profile study --variant ${item}_seed0 --restart-if-changed
+      deps: *train_deps
+      params:
+        - method
+        - variants.${item}
+        - profiles.mini
+        - profiles.study
+      outs:
+        - runs/study/${item}_seed0/checkpoints: {cache: false, persist: true}
+        - runs/study/${item}_seed0/done.json: {cache: false, persist: true}
+        - runs/study/${item}_seed0/dvclive: {cache: false, persist: true}
+
+  # The Eigen and the motion-pattern evaluations of each run, into results/study/metrics/
+  study_eval:
+    matrix:
+      variant: ${study.paired}
+      seed: ${study.seeds}
+    wdir: ..
+    cmd: >-
+      python -m dipe evaluate --profile study --variant ${item.variant}_seed${item.seed}
+      --protocol eigen regions --quiet --set paths.results=results/study
+    deps:
+      - runs/study/${item.variant}_seed${item.seed}/checkpoints
+      - data/prepared/mini.json
+      - dipe/evaluate
+      - dipe/metrics.py
+      - dipe/nets
+      - dipe/data
+    params:
+      - method
+      - variants.${item.variant}
+      - profiles.mini
+      - profiles.study
+    outs:
+      - results/study/metrics/eigen/${item.variant}_seed${item.seed}.json: {cache: false}
+      - results/study/metrics/regions/${item.variant}_seed${item.seed}.json: {cache: false}
+
+  study_eval_single:
+    foreach: ${study.single}
+    do:
+      wdir: ..
+      cmd: >-
+        python -m dipe evaluate --profile study --variant ${item}_seed0
+        --protocol eigen regions --quiet --set paths.results=results/study
+      deps:
+        - runs/study/${item}_seed0/checkpoints
+        - data/prepared/mini.json
+        - dipe/evaluate
+        - dipe/metrics.py
+        - dipe/nets
+        - dipe/data
+      params:
+        - method
+        - variants.${item}
+        - profiles.mini
+        - profiles.study
+      outs:
+        - results/study/metrics/eigen/${item}_seed0.json: {cache: false}
+        - results/study/metrics/regions/${item}_seed0.json: {cache: false}
+
+  # The study's Table IV, the paired differences DiPE - ablation per seed and their verdicts
+  study_report:
+    wdir: ..
+    cmd: >-
+      mkdir -p results/notebooks &&
+      papermill --no-progress-bar -k python3 notebooks/07_study.ipynb
+      results/notebooks/07_study.ipynb -p results_dir results/study
+      && python -m dipe.report.scrub results/notebooks/07_study.ipynb
+    deps:
+      - notebooks/07_study.ipynb
+      - dipe/report
+      - results/study/metrics/eigen
+      - results/study/metrics/regions
+    params:
+      - study
+    outs:
+      - results/notebooks/07_study.ipynb: {cache: false}
+      - results/study/tables: {cache: false}
+      - results/study/figures: {cache: false}
+    metrics:
+      - results/study/metrics/paired.json: {cache: false}
