@@ -3,6 +3,12 @@
 
 profile: mini  # smoke | mini | paper
 
+# A profile may start from another: `base: <profile>` takes that profile's sections and deep-merges
+# its own over them (as a variant's overrides merge over `method`: mappings key by key, a list
+# replaced whole); a base may have a base, a cycle or an unknown name is an error. Variants'
+# `train_by_profile` entries apply to the profile they name only, not to profiles based on it;
+# dvc.yaml's params list `profiles.${profile}.<section>`, so a stage of a derived profile does not
+# rerun when only its base's settings change.
 profiles:
   # Tiny synthetic world: the test suite and the notebooks' --nbval smoke runs.
   smoke:

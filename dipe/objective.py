@@ -55,7 +55,7 @@ import torch
 import torch.nn.functional as F
 
 from dipe import geometry, masks
-from dipe.config import MASK_NAMES, PHOTOMETRIC_NORMALISATIONS
+from dipe.config import PHOTOMETRIC_NORMALISATIONS, check_masks
 from dipe.photometric import TargetStatistics, photometric_error, target_statistics
 
 if TYPE_CHECKING:  # only for type hints; the objective reads the config by attribute
@@ -290,9 +290,7 @@ class DiPEObjective:
         self.num_scales = int(method.num_scales)
         self.weights = scale_weights(self.scheme, self.num_scales, method.scale_factor)
         self.masks = tuple(method.masks)
-        for name in self.masks:
-            if name not in MASK_NAMES:
-                raise ValueError(f"method.masks: unknown mask {name!r}")
+        check_masks(self.masks, "method")  # a ConfigError (a ValueError) names the mask
         self.normalisation = str(method.photometric_normalisation)
         if self.normalisation not in PHOTOMETRIC_NORMALISATIONS:
             raise ValueError(f"method.photometric_normalisation = {self.normalisation!r}: expected "

@@ -26,10 +26,11 @@ def dvc_stages():
     return yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
 
 
-def test_protocols_are_the_evaluators():
-    from dipe.evaluate.run import PROTOCOLS
+def test_every_protocol_params_yaml_takes_has_an_evaluator():
+    from dipe.evaluate.run import PROTOCOLS, RUNNERS
 
-    assert set(PIPELINE_PROTOCOLS) == set(PROTOCOLS)
+    assert PROTOCOLS == PIPELINE_PROTOCOLS
+    assert set(RUNNERS) == set(PIPELINE_PROTOCOLS)
 
 
 def test_every_paper_row_we_reproduce_is_evaluated_under_its_tables_protocol(params):

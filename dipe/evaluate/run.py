@@ -23,6 +23,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
+from dipe.config import PIPELINE_PROTOCOLS
 from dipe.evaluate.benchmark import BenchmarkProtocol
 from dipe.evaluate.cityscapes import CITYSCAPES_REGIONS, OBJECT_LABEL_IDS, object_labels
 from dipe.evaluate.eigen import EIGEN_CROP, EigenProtocol, depth_scale_factor, scaling_for
@@ -31,7 +32,7 @@ from dipe.evaluate.regions import KITTI_REGIONS, RegionProtocol
 
 __all__ = ["PROTOCOLS", "BOOTSTRAP_SEED", "metrics_path", "evaluate"]
 
-PROTOCOLS: tuple[str, ...] = ("eigen", "benchmark", "regions", "cityscapes", "odometry")
+PROTOCOLS: tuple[str, ...] = PIPELINE_PROTOCOLS  # one source: the names params.yaml's pipeline takes
 BOOTSTRAP_SEED = 0
 """Fixed seed of the bootstrap resampling, so the intervals are reproducible."""
 
