@@ -99,6 +99,13 @@ profiles:
       bootstrap_samples: 1000
       benchmark_scale_images: 60
 
+  # The study (study/dvc.yaml, `./run.sh repro --study`): mini's world and shared start, each
+  # run 4x as long (576 steps of batch 4, validated every 24, the rate x0.2 after step 384),
+  # where the default run's 144 steps leave the moving vehicles unlearned
+  study:
+    base: mini
+    train: {epochs: 24, lr_milestones: [16]}
+
   # The paper's settings on the real datasets (a GPU). Point data.root (or each dataset) at them.
   paper:
     data:
@@ -166,6 +173,9 @@ variants:
   baseline2_outlier:    {multiscale: standard, label: "DiPE w/o Wt. m.s."}
   baseline2_weighted:   {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m."}
   dipe:                 {label: DiPE}
+  # the masking ceiling (the study): DiPE whose loss leaves out the truth's moving pixels and
+  # the pixels hidden in a source view instead of the outlier band; synthetic world only
+  dipe_oracle_mask:     {masks: [principled, auto, min_reprojection, oracle], label: "DiPE, oracle mask"}
   # seed replicates of the rows Tables III and IV hinge on (pipeline.replicates)
   dipe_seed1:           {label: DiPE, train: {seed: 1}}
   dipe_seed2:           {label: DiPE, train: {seed: 2}}
@@ -219,6 +229,15 @@ variants:
 paths:
   runs: runs
   results: results
+
+# The study (study/dvc.yaml; profile `study`): the ablation and the method of `paired`, each at
+# every seed of `seeds` as the run <variant>_seed<N> (a seed's two runs share initial weights and
+# data order: their differences are paired), and the `single` rows at seed 0. Its results go to
+# results/study/ (notebooks/07_study.py).
+study:
+  paired: [baseline2_weighted, dipe]
+  seeds: [0, 1, 2, 3, 4]
+  single: [dipe_oracle_mask, monodepth2_m, dorn]
 
 # What `dvc repro` runs. Every variant above is trained by its own stage `train@<variant>`; each
 # evaluation protocol has one stage per variant listed here (`eval_<protocol>@<variant>`), whose

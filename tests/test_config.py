@@ -24,7 +24,26 @@ def params() -> dict:
 
 def test_every_variant_resolves_under_every_profile(params):
     configs = validate_all(params)
-    assert len(configs) == len(params["profiles"]) * len(params["variants"])
+    # except the oracle mask off the synthetic world: an error where it is run
+    oracle = [v for v, block in params["variants"].items() if "oracle" in (block or {}).get("masks", [])]
+    real = [p for p in params["profiles"] if not load_config("dipe", p, params_path=REPO / "params.yaml").data.synthetic]
+    assert oracle == ["dipe_oracle_mask"] and real == ["paper"]
+    assert len(configs) == len(params["profiles"]) * len(params["variants"]) - len(real) * len(oracle)
+    assert ("paper", "dipe_oracle_mask") not in {(c.profile, c.variant) for c in configs}
+    with pytest.raises(ConfigError, match="oracle mask needs the synthetic world's truth"):
+        resolve(params, "dipe_oracle_mask", "paper")
+
+
+def test_a_seed_run_is_its_variant_with_that_seed(params):
+    run = resolve(params, "baseline2_weighted_seed7", "mini")
+    base = resolve(params, "baseline2_weighted", "mini")
+    assert run.train.seed == 7 and base.train.seed == 0
+    assert run.method == base.method and run.variant == "baseline2_weighted_seed7"
+    assert str(run.run_dir).endswith("runs/mini/baseline2_weighted_seed7")
+    # an explicit variant of that name wins; a seed run of an unknown variant is named
+    assert resolve(params, "dipe_seed1", "mini").train.seed == 1
+    with pytest.raises(ConfigError, match="'dipx_seed2' is not defined .* seed run"):
+        resolve(params, "dipx_seed2", "mini")
 
 
 def test_dipe_is_the_paper_method(params):

@@ -46,7 +46,7 @@ def test_a_chain_of_bases_merges_nearest_last(params):
     b = resolve(p, "dipe", "b").train
     assert (b.epochs, b.batch_size) == (2, 3)
     assert b.learning_rate == 2.0e-4 and b.cpu_threads == 1  # from mini, two links up
-    assert len(validate_all(p)) == len(p["profiles"]) * len(p["variants"])
+    assert len(validate_all(p)) == len(p["profiles"]) * len(p["variants"]) - 1  # the oracle off paper
 
 
 def test_a_derived_profile_resolves_as_the_same_profile_written_out(params):

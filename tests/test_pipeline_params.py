@@ -83,11 +83,13 @@ def test_every_dependency_of_the_pipeline_exists(dvc_stages):
 
 
 def test_every_evaluated_variant_is_trained_and_own_data_is_not(params):
-    from dipe.config import pipeline_training
+    from dipe.config import pipeline_training, study_runs
 
     trained = pipeline_training(params)
     assert "own_folder" not in trained  # your own data is trained by hand
-    assert set(trained) == set(params["variants"]) - {"own_folder"}
+    study_only = set(study_runs(params).single) - set(trained)  # the oracle: the study trains it
+    assert study_only == {"dipe_oracle_mask"}
+    assert set(trained) == set(params["variants"]) - {"own_folder"} - study_only
 
 
 def test_notebook_stages_depend_on_the_metrics_they_read(dvc_stages):

@@ -47,6 +47,8 @@ from dipe.config.pipeline import (PIPELINE_PROTOCOLS, list_variants, pipeline_ev
                                   pipeline_replicates, pipeline_training)
 from dipe.config.resolve import (find_repo_root, load_config, load_params, parse_override,
                                  profile_sections, resolve, validate_all, variant_train_by_profile)
+from dipe.config.seeds import is_run, seed_run
+from dipe.config.study import Study, study_runs
 from dipe.config.schema import (DATASETS, PHOTOMETRIC_NORMALISATIONS, PROFILE_SECTIONS, SECTIONS,
                                 AgentsConfig, CityscapesWorldConfig, Config, DataConfig,
                                 EvaluateConfig, FolderDataConfig, KittiWorldConfig, MethodConfig,
@@ -72,6 +74,10 @@ __all__ = [
     "ProfileConfig",
     "Config",
     "MASK_NAMES",
+    "seed_run",
+    "is_run",
+    "Study",
+    "study_runs",
     "check_masks",
     "check_masks_for_data",
     "PHOTOMETRIC_NORMALISATIONS",

@@ -12,6 +12,11 @@ class ConfigError(DipeInputError):
     """A problem in ``params.yaml`` or in an override; the message names the key and the value."""
 
 
+class DataRequirementError(ConfigError):
+    """A variant that needs data a profile does not have (the oracle mask off the synthetic
+    world): an error where it is run, not a fault of ``params.yaml``."""
+
+
 def suggest(name: str, options: typing.Iterable[str]) -> str:
     """``"; did you mean 'x'?"`` for the option closest to ``name``, else ``"; valid: a, b, ..."``."""
     close = difflib.get_close_matches(str(name), list(options), n=1, cutoff=0.5)

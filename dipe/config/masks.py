@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import typing
 
-from dipe.config.errors import ConfigError, suggest
+from dipe.config.errors import ConfigError, DataRequirementError, suggest
 
 __all__ = ["MASK_NAMES", "check_masks", "check_masks_for_data"]
 
@@ -41,11 +41,11 @@ def check_masks(masks: typing.Sequence[str], where: str) -> None:
 
 def check_masks_for_data(masks: typing.Sequence[str], synthetic: bool, truth: bool, where: str,
                          profile: str) -> None:
-    """Raise :class:`ConfigError` where ``masks`` holds ``oracle`` but the data of ``profile`` is
+    """Raise :class:`DataRequirementError` where ``masks`` holds ``oracle`` but the data of ``profile`` is
     not the synthetic world with its truth (``synthetic``: data.synthetic, ``truth``:
     synthetic.truth); ``where`` names the variant's key."""
     if "oracle" not in masks or (synthetic and truth):
         return
     why = "data.synthetic: false" if not synthetic else "synthetic.truth: false"
-    raise ConfigError(f"{where}.masks = {list(masks)}: the oracle mask needs the synthetic world's "
+    raise DataRequirementError(f"{where}.masks = {list(masks)}: the oracle mask needs the synthetic world's "
                       f"truth (data.synthetic and synthetic.truth true), and profiles.{profile} has {why}")

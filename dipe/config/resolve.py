@@ -16,15 +16,17 @@ from typing import Any, Mapping
 import yaml
 
 from dipe.config.coerce import build, merge
-from dipe.config.errors import ConfigError, suggest
+from dipe.config.errors import ConfigError, DataRequirementError, suggest
 from dipe.config.masks import check_masks_for_data
 from dipe.config.pipeline import list_variants, pipeline_evaluations, pipeline_replicates, pipeline_training
+from dipe.config.seeds import seed_run
+from dipe.config.study import study_runs
 from dipe.config.schema import PROFILE_SECTIONS, SECTIONS, Config, MethodConfig, TrainConfig
 
 __all__ = ["TOP_KEYS", "load_params", "parse_override", "profile_sections", "variant_train_by_profile",
            "resolve", "load_config", "validate_all", "find_repo_root"]
 
-TOP_KEYS = ("profile", "profiles", "method", "variants", "paths", "pipeline")
+TOP_KEYS = ("profile", "profiles", "method", "variants", "paths", "pipeline", "study")
 """The top-level keys of ``params.yaml``."""
 
 _PROFILE_KEYS = (*PROFILE_SECTIONS, "base")
@@ -49,6 +51,7 @@ def load_params(path: str | Path = "params.yaml") -> dict:
         pipeline_evaluations(params)
         pipeline_replicates(params)
         pipeline_training(params)
+        study_runs(params)
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from None
     return params
@@ -134,6 +137,7 @@ def resolve(
 
     ``overrides`` are ``section.key=value`` strings applied last, where section is one of
     ``data``, ``synthetic``, ``train``, ``evaluate``, ``pretrain``, ``method``, ``paths``.
+    ``variant`` may be a seed run ``<variant>_seed<N>`` (:mod:`dipe.config.seeds`).
     """
     profiles = params.get("profiles") or {}
     profile = profile or params.get("profile") or "mini"
@@ -141,30 +145,30 @@ def resolve(
         raise ConfigError(f"profile {profile!r} is not defined under 'profiles' in params.yaml"
                           + suggest(profile, profiles))
     variants = params.get("variants") or {}
-    if variant not in variants:
-        raise ConfigError(f"variant {variant!r} is not defined under 'variants' in params.yaml"
-                          + suggest(variant, variants))
+    base_variant, seed = seed_run(variant, variants)
 
     profile_block = profile_sections(profiles, profile)
     method = dict(params.get("method") or {})
-    variant_block = dict(variants[variant] or {})
+    variant_block = dict(variants[base_variant] or {})
     train = dict(profile_block.get("train") or {})
     if "train" in variant_block:
         vt = variant_block.pop("train") or {}
         if not isinstance(vt, Mapping):
-            raise ConfigError(f"variants.{variant}.train: expected a mapping")
+            raise ConfigError(f"variants.{base_variant}.train: expected a mapping")
         train = merge(train, vt)
-    by_profile = _train_by_profile(variant_block.pop("train_by_profile", None), variant, profile, profiles)
+    by_profile = _train_by_profile(variant_block.pop("train_by_profile", None), base_variant, profile, profiles)
     train = merge(train, by_profile)
+    if seed is not None:  # a seed run <variant>_seed<N> (dipe.config.seeds)
+        train["seed"] = seed
     # validate the variant's own keys first, so its errors say where they are
-    build(MethodConfig, variant_block, f"variants.{variant}")
+    build(MethodConfig, variant_block, f"variants.{base_variant}")
     build(MethodConfig, method, "method")
     method = merge(method, variant_block)
 
     sections: dict[str, Any] = {name: dict(profile_block.get(name) or {}) for name in PROFILE_SECTIONS}
     sections.update(train=train, method=method, paths=dict(params.get("paths") or {}))
     wheres = {name: f"profiles.{profile}.{name}" for name in PROFILE_SECTIONS}
-    wheres.update(method=f"method+variants.{variant}", paths="paths")
+    wheres.update(method=f"method+variants.{base_variant}", paths="paths")
     for text in overrides:
         keys, value = parse_override(text)
         if keys[0] not in sections:
@@ -176,7 +180,7 @@ def resolve(
         wheres[keys[0]] = f"override {keys[0]}"
     built = {name: build(cls, sections[name], wheres[name]) for name, cls in _SECTION_CLASSES.items()}
     check_masks_for_data(built["method"].masks, built["data"].synthetic, built["synthetic"].truth,
-                         f"variants.{variant}", profile)
+                         f"variants.{base_variant}", profile)
     if built["train"].lr_milestone_fractions is not None:  # one schedule for every profile
         built["train"] = dataclasses.replace(
             built["train"], lr_milestones=built["train"].milestones_from_fractions())
@@ -200,12 +204,17 @@ def load_config(
 
 
 def validate_all(params: Mapping[str, Any]) -> list[Config]:
-    """Resolve every variant under every profile; raises on the first problem."""
-    return [
-        resolve(params, variant, profile)
-        for profile in (params.get("profiles") or {})
-        for variant in list_variants(params)
-    ]
+    """Resolve every variant under every profile; raises on the first problem. A variant that
+    needs data a profile lacks (:class:`DataRequirementError`: the oracle mask off the synthetic
+    world) is left out for that profile: running it there is the error."""
+    configs = []
+    for profile in params.get("profiles") or {}:
+        for variant in list_variants(params):
+            try:
+                configs.append(resolve(params, variant, profile))
+            except DataRequirementError:
+                continue
+    return configs
 
 
 def find_repo_root(start: str | Path | None = None) -> Path:
