@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Collection, Mapping, Sequence
 
-__all__ = ["lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
+__all__ = ["PIPELINES", "Pipeline", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
            "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult"]
 
 LOG_DIR = Path("runs") / "repro-logs"
@@ -54,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=int, default=None,
                         help="training stages at once (default: the usable cores divided by "
                              "train.cpu_threads; 1 when that is unset or a GPU is present)")
+    parser.add_argument("--study", action="store_true",
+                        help="run the study (study/dvc.yaml: DiPE against its ablation at 4x the "
+                             "length, paired by seed) instead of the default pipeline")
     parser.add_argument("dvc_options", nargs=argparse.REMAINDER,
                         help="after `--`: options for every `dvc repro` call, e.g. -- --no-commit")
 
@@ -90,18 +93,42 @@ def lane_cores(cores: Sequence[int], jobs: int) -> list[list[int]]:
     return shares
 
 
-def train_stages(stage_names: Sequence[str]) -> list[str]:
-    """The ``train@<variant>`` stages among ``dvc stage list --name-only``'s lines, in order."""
-    return [name.strip() for name in stage_names if name.strip().startswith("train@")]
+@dataclass(frozen=True)
+class Pipeline:
+    """One of the repository's DVC pipelines: its ``dvc.yaml``, and the prefixes of its training
+    and evaluation stages as ``dvc stage list --name-only`` names them."""
+
+    file: str
+    train_prefix: str
+    eval_prefix: str
 
 
-def lane_stages(stage_names: Sequence[str]) -> list[str]:
+PIPELINES = {
+    "default": Pipeline("dvc.yaml", "train@", "eval_"),
+    "study": Pipeline("study/dvc.yaml", "study/dvc.yaml:study_train", "study/dvc.yaml:study_eval"),
+}
+"""``python -m dipe repro`` runs the default pipeline; ``--study`` the study (``study/dvc.yaml``)."""
+
+
+def stage_log(stage: str) -> Path:
+    """``runs/repro-logs/<stage>.log`` (a study stage's ``/`` and ``:`` as ``_``)."""
+    return LOG_DIR / (stage.replace("/", "_").replace(":", "_") + ".log")
+
+
+def train_stages(stage_names: Sequence[str], pipeline: Pipeline = PIPELINES["default"]) -> list[str]:
+    """The training stages (``train@<variant>``; the study's ``study_train*``) among ``dvc stage
+    list --name-only``'s lines, in order."""
+    return [name.strip() for name in stage_names
+            if name.strip().startswith(pipeline.train_prefix) and "@" in name]
+
+
+def lane_stages(stage_names: Sequence[str], pipeline: Pipeline = PIPELINES["default"]) -> list[str]:
     """The stages the lanes run, in lane order: the evaluations first (a lane takes the first
     *ready* stage, so an evaluation runs as soon as its training has, before the trainings still
     waiting), then the trainings; each group in ``dvc stage list``'s order."""
     names = [name.strip() for name in stage_names if name.strip()]
-    evaluations = [n for n in names if n.startswith("eval_") and "@" in n]
-    return evaluations + train_stages(names)
+    evaluations = [n for n in names if n.startswith(pipeline.eval_prefix) and "@" in n]
+    return evaluations + train_stages(names, pipeline)
 
 
 def stage_needs(stages: Collection[str], upstream: Mapping[str, Collection[str]]) -> dict[str, set[str]]:
@@ -140,15 +167,20 @@ def _all_upstream(stage: str, upstream: Mapping[str, Collection[str]]) -> set[st
 def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
     """DVC's stage graph of the repository at ``root``: stage -> the stages it depends on (the
     ones whose outputs are among its dependencies), by stage name (as ``dvc stage list --name-only``
-    gives them; one dvc.yaml), from ``dvc.repo.Repo(root).index.graph``,
-    whose edges run from a stage to its dependencies."""
+    gives them: ``<name>`` in the root dvc.yaml, ``<file>:<name>`` in another), from
+    ``dvc.repo.Repo(root).index.graph``, whose edges run from a stage to its dependencies."""
     from dvc.repo import Repo
 
     with Repo(str(root)) as repo:
         graph = repo.index.graph
-        upstream: dict[str, set[str]] = {stage.name: set() for stage in graph.nodes}
+
+        def address(stage) -> str:
+            file = os.path.relpath(stage.dvcfile.path, repo.root_dir)
+            return stage.name if file == "dvc.yaml" else f"{file}:{stage.name}"
+
+        upstream: dict[str, set[str]] = {address(stage): set() for stage in graph.nodes}
         for stage, dependency in graph.edges:
-            upstream[stage.name].add(dependency.name)
+            upstream[address(stage)].add(address(dependency))
     return upstream
 
 
@@ -222,7 +254,7 @@ def run_lanes(stages: Sequence[str], shares: Sequence[Sequence[int]],
                     if code == 0:
                         finished.add(stage)
                     else:
-                        result.failed[stage] = LOG_DIR / f"{stage}.log"
+                        result.failed[stage] = stage_log(stage)
                     on_done(stage, code, seconds)
                     ready_or_done.notify_all()
 
@@ -259,7 +291,7 @@ def _stage_runner(dvc_options: Sequence[str], pin: bool) -> Callable[[str, Seque
     LOG_DIR.mkdir(parents=True, exist_ok=True)
 
     def run_stage(stage: str, cores: Sequence[int]) -> int:
-        log = LOG_DIR / f"{stage}.log"
+        log = stage_log(stage)
         with open(log, "w") as out:
             proc = subprocess.run(_dvc("--wait-for-lock", "repro", "--single-item", *dvc_options, stage),
                                   stdout=out, stderr=subprocess.STDOUT,
@@ -282,6 +314,7 @@ def main(args: argparse.Namespace) -> int:
     from dipe.config import load_config
 
     options = [a for a in args.dvc_options if a != "--"]
+    pipeline = PIPELINES["study" if args.study else "default"]
     cfg = load_config("dipe")  # params.yaml's profile: the one dvc repro runs
     cores = usable_cores()
     jobs = args.jobs or default_jobs(len(cores), cfg.train.cpu_threads, torch.cuda.is_available())
@@ -298,7 +331,7 @@ def main(args: argparse.Namespace) -> int:
     if listed.returncode:
         print(listed.stderr, file=sys.stderr)
         return 1
-    all_lane_stages = lane_stages(listed.stdout.splitlines())
+    all_lane_stages = lane_stages(listed.stdout.splitlines(), pipeline)
     upstream = dvc_upstream()
     start = time.perf_counter()
     forced = any(option in ("-f", "--force") for option in options)
@@ -316,8 +349,8 @@ def main(args: argparse.Namespace) -> int:
             for stage, log in lanes.failed.items():
                 print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)
             return 1
-    print("repro: the rest (dvc repro)", flush=True)
-    return 1 if subprocess.run(_dvc("repro", *options)).returncode else 0
+    print(f"repro: the rest (dvc repro {pipeline.file})", flush=True)
+    return 1 if subprocess.run(_dvc("repro", *options, pipeline.file)).returncode else 0
 
 
 def _run_stale_lanes(stages: Sequence[str], needs: Mapping[str, Collection[str]], jobs: int,
@@ -327,7 +360,7 @@ def _run_stale_lanes(stages: Sequence[str], needs: Mapping[str, Collection[str]]
 
     from dipe.io import atomic_write_json
 
-    trainings = sum(stage.startswith("train@") for stage in stages)
+    trainings = sum("train" in stage.split("@")[0] for stage in stages)
     print(f"repro: {trainings} training and {len(stages) - trainings} evaluation stages in {jobs} lane(s), "
           "cores " + " | ".join(",".join(map(str, s)) for s in shares) + f"; logs in {LOG_DIR}/", flush=True)
     bar = tqdm(total=len(stages), desc="training and evaluation stages", unit="stage")

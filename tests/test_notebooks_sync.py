@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("jupytext")
 REPO = Path(__file__).resolve().parents[1]
 STAGES = ["01_data_prep", "02_train_baselines", "03_ablations", "04_motion_patterns",
-          "05_odometry", "06_cityscapes"]
+          "05_odometry", "06_cityscapes", "07_study"]
 
 
 def _tool():

@@ -215,3 +215,16 @@ def test_more_lanes_than_cores_is_a_one_line_error(capsys):
     assert main(["repro", "--jobs", str(too_many)]) == 2
     err = capsys.readouterr().err
     assert f"--jobs {too_many}" in err and "more lanes than the" in err
+
+
+def test_the_study_pipeline_has_its_own_lane_stages():
+    from dipe.repro import PIPELINES, stage_log
+
+    listed = ["data_prep", "pretrain", "train@dipe", "eval_eigen@dipe",
+              "study/dvc.yaml:study_train@dipe-0", "study/dvc.yaml:study_train_single@dorn",
+              "study/dvc.yaml:study_eval@dipe-0", "study/dvc.yaml:study_report"]
+    assert lane_stages(listed) == ["eval_eigen@dipe", "train@dipe"]
+    assert lane_stages(listed, PIPELINES["study"]) == [
+        "study/dvc.yaml:study_eval@dipe-0", "study/dvc.yaml:study_train@dipe-0",
+        "study/dvc.yaml:study_train_single@dorn"]
+    assert stage_log("study/dvc.yaml:study_train@dipe-0").name == "study_dvc.yaml_study_train@dipe-0.log"

@@ -249,3 +249,27 @@ def write_study(folder: str | Path, rows: Sequence[Mapping[str, Any]],
         atomic_write_text(folder / "metrics" / "paired.json", json.dumps(compact, indent=1, sort_keys=True) + "\n"),
     ]
     return [Path(p) for p in written]
+
+
+def paired_figure(paired: Mapping[str, Mapping[str, Mapping[str, Any]]], method_label: str,
+                  ablation_label: str) -> Any:
+    """Per measure a panel: per region each seed's difference (dots), their mean and 95 %
+    interval (bar), and 0 (no effect); below 0 the method is better. A matplotlib Figure."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(MEASURES), figsize=(4.2 * len(MEASURES), 3.2), squeeze=False)
+    for ax, measure in zip(axes[0], MEASURES):
+        for i, region in enumerate(paired):
+            entry = paired[region][measure]
+            ax.scatter([i] * entry["n"], entry["differences"], s=14, color="0.45", zorder=3)
+            if entry["low"] is not None:
+                ax.errorbar([i + 0.18], [entry["mean"]], yerr=[[entry["mean"] - entry["low"]],
+                            [entry["high"] - entry["mean"]]], fmt="o", color="C3", capsize=3, zorder=4)
+        ax.axhline(0.0, color="black", linewidth=0.8)
+        ax.set_xticks(range(len(paired)), list(paired), rotation=30)
+        name = "abs rel" if measure == "abs_rel" else "|median log ratio|"
+        ax.set_title(f"{name}: {method_label} − {ablation_label}", fontsize=9)
+    fig.suptitle("Per seed (grey) and mean with 95 % interval (red); below 0: the method is better",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig

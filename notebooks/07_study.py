@@ -1,0 +1,96 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # The study — DiPE against its ablation, paired by seed, where the objects are learned
+#
+# The paper's claim (Sec. III-A, Table IV): masking the photometric outliers makes the networks
+# learn moving objects better, most of all those moving toward the camera (dissimilar: abs rel
+# 0.190 → 0.174 on KITTI). At the default run's length no row has learned the vehicles yet, so
+# this pipeline (`study/dvc.yaml`, `./run.sh repro --study`) trains each run 4× as long, DiPE
+# and DiPE w/o outlier masking at several seeds. A seed's two runs start from the same weights
+# and see the same data in the same order, so their difference is the effect with the seed's
+# luck taken out. Beside them: the oracle mask (the truth's moving and hidden pixels left out: the
+# best any mask can do on this world), Monodepth2-M and the depth-supervised DORN-style row.
+
+# %% tags=["parameters"]
+results_dir = None     # where the study's metrics are and its tables go; None: results/study, read only
+
+# %%
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+from dipe.config import find_repo_root, load_params, study_runs
+from dipe.report import study as report
+from dipe.report.figures import save_figure
+from dipe.report.notebook import show_image, show_markdown
+
+root = find_repo_root()
+plan = study_runs(load_params(root / "params.yaml"))
+source = root / (results_dir or "results/study")
+target = source if results_dir else Path(tempfile.mkdtemp(prefix="dipe-study-"))
+evaluations = report.load_study(source, plan.runs)
+done = [run for run, entry in evaluations.items() if entry["eigen"] and entry["regions"]]
+print(f"{len(done)} of {len(plan.runs)} runs evaluated in {source.relative_to(root)}")
+missing = [run for run in plan.runs if run not in done]
+if missing:
+    print("not yet trained and evaluated: " + ", ".join(missing)
+          + " (`./run.sh repro --study` trains them, resuming where a run stopped)")
+
+# %% [markdown]
+# ## Table IV of the study
+#
+# abs rel per region (`all`: the Eigen protocol's pixels; the others: Table IV's motion patterns)
+# and the bias, the median of log(predicted / true depth) after the background's scale (+ = too
+# far), mean ± standard deviation over each row's seeds.
+
+# %%
+labels = {}
+for variant, runs in plan.groups().items():
+    entry = next((evaluations[r] for r in runs if evaluations[r]["eigen"]), None)
+    labels[variant] = (entry["eigen"]["label"] if entry else variant)
+rows = report.study_rows(evaluations, plan.groups())
+show_markdown(report.rows_markdown(rows))
+
+# %% [markdown]
+# ## The paired differences
+#
+# Per region: DiPE − DiPE w/o outlier masking per seed, their mean, the 95 % Student-t interval over
+# the seeds, and in how many seeds DiPE is better. For the bias the difference is of the absolute
+# values (negative: DiPE errs less in either direction).
+
+# %%
+paired = report.paired_differences(evaluations, plan.method, plan.ablation, plan.seeds)
+show_markdown(report.paired_markdown(paired, labels[plan.method], labels[plan.ablation]))
+written = report.write_study(target, rows, paired, labels[plan.method], labels[plan.ablation])
+figure = report.paired_figure(paired, labels[plan.method], labels[plan.ablation])
+show_image(save_figure(figure, target / "figures" / "study_paired.png"))
+
+# %% [markdown]
+# ## What the numbers show
+
+# %%
+for region in ("dissimilar", "dynamic", "background", "all"):
+    entry = paired[region]["abs_rel"]
+    if entry["mean"] is None:
+        print(f"{region}: no paired runs evaluated yet")
+        continue
+    interval = ("" if entry["low"] is None
+                else f", 95 % interval [{entry['low']:+.3f}, {entry['high']:+.3f}]")
+    print(f"{region}: DiPE − ablation abs rel {entry['mean']:+.3f} over {entry['n']} seeds{interval}; "
+          f"DiPE better in {entry['better']} of {entry['n']}: {report.verdict(entry)}")
+oracle = {r["variant"]: r for r in rows}
+for variant in plan.single:
+    mean = oracle[variant]["dissimilar/abs_rel"][0]
+    if mean is not None:
+        print(f"{labels[variant]}: dissimilar abs rel {mean:.3f}")
