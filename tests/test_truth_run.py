@@ -144,3 +144,88 @@ def test_the_mechanism_section_renders_from_the_truth_metrics(world, tmp_path):
                    mechanism.training_figure(truth["training"])):
         figure.savefig(tmp_path / "figure.png")
         assert (tmp_path / "figure.png").stat().st_size > 1000
+
+
+def test_oracle_items_and_validation_truth_on_the_world(world, tmp_path):
+    """Training items of the oracle variant carry its mask, and are otherwise the very items of
+    DiPE (the same random draws); validation items carry the exact depth and labels of the
+    target, which agree with the velodyne ground truth, and a prediction equal to the truth
+    scores 0 in every pattern."""
+    import torch
+
+    from dipe.data import build_dataset
+    from dipe.data.truth import DriveTruth
+    from dipe.train.validate import collate, validate
+
+    oracle_cfg = _cfg(world, tmp_path, "method.masks=[principled, auto, min_reprojection, oracle]")
+    dipe_cfg = _cfg(world, tmp_path)
+    oracle_set, dipe_set = build_dataset(oracle_cfg, "train"), build_dataset(dipe_cfg, "train")
+    assert "oracle_keep" not in dipe_set[0]
+    truth = DriveTruth(world / "truth" / "kitti_raw")
+    dropped_moving = 0
+    for index in range(len(oracle_set)):
+        torch.manual_seed(index)
+        item = oracle_set[index]
+        torch.manual_seed(index)
+        plain = dipe_set[index]
+        assert torch.equal(item["color_aug"], plain["color_aug"]) and item["flipped"] == plain["flipped"]
+        keep = item["oracle_keep"]
+        assert keep.dtype == torch.bool and keep.shape == (2, *item["color_aug"].shape[-2:])
+        line = oracle_set.source.line(index)
+        _, motion, _, _ = truth.frames(line.fields[0], line.fields[-1], [int(line.fields[1])])
+        moving = torch.from_numpy(cv2_nearest(motion[0], keep.shape[-2:]) > 0)
+        if item["flipped"]:
+            moving = moving.flip(-1)
+        assert not (keep & moving).any()  # a moving pixel is never kept
+        dropped_moving += int(moving.sum())
+    assert dropped_moving > 0  # the world's training drives have moving objects
+
+    val = build_dataset(dipe_cfg, "val", with_depth=True)
+    items = [val[i] for i in range(len(val))]
+    for item in items:
+        assert item["truth_depth"].shape == item["depth_gt"].shape == item["motion_gt"].shape
+    depth_gt = torch.stack([i["depth_gt"] for i in items])
+    truth_depth = torch.stack([i["truth_depth"] for i in items])
+    both = (depth_gt > 0) & (truth_depth > 0) & (depth_gt < 80)
+    agreement = ((depth_gt[both] - truth_depth[both]).abs() / truth_depth[both]).median()
+    assert float(agreement) < 0.02
+
+    class Perfect:
+        """A training module whose depth network predicts the truth of the batch it is shown."""
+        training = False
+
+        def __init__(self):
+            self.depth = self
+            self.current = None
+
+        def eval(self):
+            return self
+
+        def train(self, mode=True):
+            return self
+
+        def predict_depth(self, images):
+            return torch.nn.functional.interpolate(self.current, size=images.shape[-2:], mode="nearest")
+
+    perfect = Perfect()
+    batches = []
+    for start in range(0, len(items), 4):
+        batch = collate(items[start:start + 4])
+        batches.append(batch)
+
+    def feed():
+        for batch in batches:
+            perfect.current = batch["truth_depth"].float().clamp(min=1e-3)
+            yield batch
+
+    metrics = validate(perfect, feed(), torch.device("cpu"), median_scaling=True, progress=False)
+    assert metrics["background/abs_rel"] < 0.05 and abs(metrics["background/bias"]) < 0.02
+    assert "dynamic/abs_rel" in metrics and abs(metrics["dynamic/bias"]) < 0.05
+
+
+def cv2_nearest(array, size):
+    import cv2
+    import numpy as np
+
+    moving = np.isin(array, (1, 2, 3, 4, 5)).astype(np.uint8)
+    return cv2.resize(moving, (size[1], size[0]), interpolation=cv2.INTER_NEAREST)
