@@ -5,8 +5,9 @@
 - notebook stages: papermill's metadata in the executed notebook (``metadata.papermill``:
   ``duration`` in seconds, ``start_time``, ``end_time``) of every ``results/notebooks/*.ipynb``
   that a stage's ``cmd`` in ``dvc.yaml`` writes;
-- training runs: ``seconds`` (and ``steps``, ``samples_per_second``, ``peak_memory_mb``) in each
-  ``<paths.runs>/<profile>/<variant>/done.json`` of the active profile, and when it was written
+- training runs: ``seconds`` (and ``samples_per_second``, ``peak_memory_mb``) in each
+  ``<paths.runs>/<profile>/<variant>/timing.json`` of the active profile (in ``done.json`` for runs
+  older than that file), ``steps`` from its ``done.json``, and when that was written
   (its modification time). ``training_span_seconds``: from the earliest start (written minus
   ``seconds``) to the latest write; ``training_concurrency``: the runs' seconds over that span
   (about 2 when ``python -m dipe repro`` kept two lanes busy, 1 for ``dvc repro``; stage
@@ -64,13 +65,16 @@ def papermill_timing(path: Path) -> dict[str, Any]:
 
 
 def training_runs(runs: Path) -> list[dict[str, Any]]:
-    """Every finished run under ``runs`` (one ``<variant>/done.json`` each), sorted by variant."""
+    """Every finished run under ``runs`` (one ``<variant>/done.json`` each, with its
+    ``timing.json`` where there is one), sorted by variant."""
     rows = []
     for done in sorted(runs.glob("*/done.json")):
         data = json.loads(done.read_text())
-        rows.append({"variant": data.get("variant", done.parent.name), "seconds": data.get("seconds"),
-                     "steps": data.get("steps"), "samples_per_second": data.get("samples_per_second"),
-                     "peak_memory_mb": data.get("peak_memory_mb"), "path": str(done),
+        timing_path = done.with_name("timing.json")
+        timing = json.loads(timing_path.read_text()) if timing_path.is_file() else data
+        rows.append({"variant": data.get("variant", done.parent.name), "seconds": timing.get("seconds"),
+                     "steps": data.get("steps"), "samples_per_second": timing.get("samples_per_second"),
+                     "peak_memory_mb": timing.get("peak_memory_mb"), "path": str(done),
                      "written": done.stat().st_mtime})
     return rows
 

@@ -27,7 +27,8 @@ def _curve(path: Path) -> list[tuple[int, float]]:
 
 
 def run(settings: Settings) -> dict:
-    from dipe.train import train
+    from dipe.io import read_json
+    from dipe.train import run_paths, train
 
     profile = "smoke" if settings.quick else "mini"
     with tempfile.TemporaryDirectory(prefix="bench_train_") as tmp:
@@ -36,7 +37,8 @@ def run(settings: Settings) -> dict:
         result = train(cfg, restart=True)
         wall = time.perf_counter() - start
         curves = Path(result.run_dir) / "dvclive" / "plots" / "metrics"
-        windows = [v for _, v in _curve(curves / "train" / "samples_per_second.tsv")]
+        timing = read_json(run_paths(result.run_dir)["timing"])  # not a curve: machine-dependent
+        windows = [w["samples_per_second"] for w in timing["windows"]]
         val_curve = _curve(curves / "val" / "abs_rel.tsv")
     return {"profile": profile, "variant": cfg.variant, "size": f"{cfg.train.width}x{cfg.train.height}",
             "batch": cfg.batch_size, "steps": result.steps, "wall_seconds": wall,

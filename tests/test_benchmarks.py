@@ -103,10 +103,14 @@ def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
               "2026-12-13T14:05:00+00:00", "2026-12-13T14:05:30+00:00")
     runs = tmp_path / "runs" / "mini"
     # side by side: dipe ran 1000-1100, baseline2 1020-1100.5 (done.json written at the end)
+    # dipe: the timing in timing.json; baseline2: a run older than that file, the timing in done.json
     for variant, seconds, written in (("dipe", 100.0, 1100.0), ("baseline2", 80.5, 1100.5)):
         (runs / variant).mkdir(parents=True)
-        (runs / variant / "done.json").write_text(json.dumps(
-            {"variant": variant, "seconds": seconds, "steps": 240, "samples_per_second": 9.0}))
+        timing = {"seconds": seconds, "samples_per_second": 9.0}
+        if variant == "dipe":
+            (runs / variant / "timing.json").write_text(json.dumps(timing))
+            timing = {}
+        (runs / variant / "done.json").write_text(json.dumps({"variant": variant, "steps": 240, **timing}))
         os.utime(runs / variant / "done.json", (written, written))
     result = pipeline.collect(tmp_path, runs)
     assert [(s["stage"], s["duration"]) for s in result["stages"]] == [

@@ -135,7 +135,8 @@ def test_killed_smoke_run_resumes_to_the_weights_of_an_uninterrupted_one(smoke_w
 
     assert cli_main(_args("dipe", smoke_world, killed, epochs)) == 0  # the same command again
     done = json.loads((run / "done.json").read_text())
-    assert done["resumed_from_epoch"] == 1 and done["steps"] == 4
+    assert done["steps"] == 4 and "resumed_from_epoch" not in done  # history: not in a DVC output
+    assert json.loads((run / "timing.json").read_text())["resumed_from_epoch"] == 1
     a = load_checkpoint(_run_dir(straight, "dipe") / "checkpoints" / "last.pt")
     b = load_checkpoint(run / "checkpoints" / "last.pt")
     for net in ("depth", "pose"):
@@ -199,7 +200,7 @@ def test_nan_in_the_loss_stops_the_run_and_keeps_the_last_checkpoint(smoke_world
     assert not (run / "done.json").exists()
     monkeypatch.setattr(objective.DiPEObjective, "__call__", original)
     assert cli_main(_args("dipe", smoke_world, tmp_path, one_step)) == 0  # resumes from it
-    assert json.loads((run / "done.json").read_text())["resumed_from_epoch"] == 1
+    assert json.loads((run / "timing.json").read_text())["resumed_from_epoch"] == 1
 
 
 def test_restart_if_changed_keeps_a_matching_run_and_retrains_a_stale_one(smoke_world, tmp_path,
@@ -298,3 +299,44 @@ def test_data_seed_sets_the_draws_apart_from_the_initial_weights(smoke_world, tm
     for a, b, c in zip(seen["s0_d1"]["init"], seen["s0"]["init"], seen["s1"]["init"]):
         assert torch.equal(a, b)
     assert not all(torch.equal(a, c) for a, c in zip(seen["s0_d1"]["init"], seen["s1"]["init"]))
+
+
+def _tracked_files(run: Path) -> dict[str, bytes]:
+    """The bytes of a run folder's DVC outputs (dvc.yaml, stage train) by relative path."""
+    paths = [run / "done.json", *sorted((run / "dvclive").rglob("*")),
+             *sorted((run / "checkpoints").rglob("*")), *sorted((run / "snapshots").rglob("*"))]
+    return {p.relative_to(run).as_posix(): p.read_bytes() for p in paths if p.is_file()}
+
+
+def test_the_same_training_in_two_clones_writes_byte_identical_dvc_outputs(smoke_world, tmp_path):
+    """Two checkouts in different folders (params.yaml copied, the smoke world linked in): the
+    run folders' DVC outputs are the same bytes and name neither folder; the timing is apart."""
+    runs = {}
+    for name in ("first", "second"):
+        base = tmp_path / name / "clone"
+        (base / "data" / "synthetic").mkdir(parents=True)
+        (base / "data" / "synthetic" / "smoke").symlink_to(smoke_world, target_is_directory=True)
+        (base / "params.yaml").write_bytes(PARAMS.read_bytes())
+        sets = [*TINY, "train.epochs=2"]
+        assert cli_main(["train", "--params", str(base / "params.yaml"), "--profile", "smoke",
+                         "--variant", "dipe", *[x for s in sets for x in ("--set", s)]]) == 0
+        runs[name] = base / "runs" / "smoke" / "dipe"
+    first, second = (_tracked_files(runs[n]) for n in ("first", "second"))
+    assert "checkpoints/last.pt" in first and "dvclive/metrics.json" in first
+    assert "snapshots/pe_epoch000.npz" in first and any(k.endswith(".tsv") for k in first)
+    assert sorted(first) == sorted(second)
+    for key in first:
+        assert first[key] == second[key], key
+    for name, files in (("first", first), ("second", second)):
+        for folder in (runs[name], runs[name].parents[2], tmp_path):
+            for key, data in files.items():
+                assert str(folder).encode() not in data, (key, folder)
+    done = json.loads(first["done.json"])
+    assert done["run_dir"] == "runs/smoke/dipe" and "base_dir" not in done["config"]
+    assert not {"seconds", "samples_per_second", "peak_memory_mb"} & set(done)
+    summary = json.loads(first["dvclive/metrics.json"])
+    assert "samples_per_second" not in summary["train"] and "peak_memory_mb" not in summary["train"]
+    timing = json.loads((runs["first"] / "timing.json").read_text())
+    assert timing["seconds"] > 0 and timing["samples_per_second"] > 0
+    assert [w["step"] for w in timing["windows"]] == [1, 2, 3, 4]  # log_every=1
+    assert load_checkpoint(runs["first"] / "checkpoints" / "last.pt")["config"]["paths"]["runs"] == "runs"

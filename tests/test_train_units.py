@@ -495,3 +495,20 @@ def test_draws_seed_is_data_seed_or_else_seed():
     assert TrainConfig(seed=3).draws_seed == 3
     assert TrainConfig(seed=3, data_seed=5).draws_seed == 5
     assert TrainConfig(seed=3, data_seed=0).draws_seed == 0  # 0 is a seed, not "unset"
+
+
+@pytest.mark.parametrize("variant", ["own_folder", "dipe"])
+def test_missing_pretrained_encoder_names_the_file_and_how_to_make_it(variant, tmp_path, capsys):
+    """The mini profile starts from the pretrain stage's encoder; in a checkout without it the
+    trainer stops before training and says how to make the file or do without it."""
+    from dipe.cli import main
+
+    (tmp_path / "params.yaml").write_bytes((REPO / "params.yaml").read_bytes())
+    code = main(["train", "--params", str(tmp_path / "params.yaml"), "--profile", "mini",
+                 "--variant", variant])
+    message = capsys.readouterr().err
+    assert code == 2
+    assert str(tmp_path / "runs" / "mini" / "pretrain" / "encoder.pt") in message
+    assert "python -m dipe pretrain" in message and "dvc repro pretrain" in message
+    assert "--set train.weights=imagenet" in message
+    assert not (tmp_path / "runs" / "mini" / variant / "checkpoints").exists()

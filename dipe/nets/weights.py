@@ -54,6 +54,12 @@ def fetch_imagenet_state_dict(num_layers: int, progress: bool = True) -> dict[st
     return state
 
 
+_MAKE_PRETRAINED = ("Where it is the pretrain stage's output (runs/<profile>/pretrain/), make it "
+                    "with `python -m dipe pretrain --profile <profile>` (or `./run.sh dvc repro "
+                    "pretrain`)")
+"""How to make a missing file of pretrained weights, for the errors that name one."""
+
+
 def _tensor_dict(path: Path, expected: str) -> dict[str, torch.Tensor]:
     state = load_checkpoint(path)
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
@@ -71,7 +77,8 @@ def decoder_state_dict(weights: str | None) -> dict[str, torch.Tensor] | None:
     if not path.is_file():
         raise FileNotFoundError(f"decoder_weights = {weights!r}: not an existing file (the stages "
                                 "of a U-Net depth decoder, as `python -m dipe pretrain` writes "
-                                "them with pretrain.head: decoder)")
+                                "them with pretrain.head: decoder). " + _MAKE_PRETRAINED
+                                + "; or start the decoder from scratch: --set train.decoder_weights=null")
     return _tensor_dict(path, "of a U-Net depth decoder's stages")
 
 
@@ -84,6 +91,8 @@ def encoder_state_dict(weights: str, num_layers: int) -> dict[str, torch.Tensor]
         return fetch_imagenet_state_dict(num_layers)
     path = Path(weights)
     if not path.is_file():
-        raise FileNotFoundError(f"weights = {weights!r}: not 'scratch', 'imagenet' or an existing "
-                                "file (a torchvision-layout ResNet state dict)")
+        raise FileNotFoundError(f"weights = {weights!r}: no such file (train.weights is 'scratch', "
+                                "'imagenet' or a torchvision-layout ResNet state dict). "
+                                + _MAKE_PRETRAINED
+                                + "; or start from ImageNet weights: --set train.weights=imagenet")
     return _tensor_dict(path, "in torchvision's ResNet layout")

@@ -9,7 +9,9 @@ Python calls (the notebooks')::
 Command line: ``python -m dipe train --variant NAME [--profile P] [--set train.epochs=3]
 [--restart]``; several processes: ``torchrun --nproc_per_node N -m dipe train --variant NAME``.
 
-Modules: ``loop`` (the run), ``tasks`` (the forward pass per supervision kind), ``schedule`` (lr,
+Modules: ``loop`` (the run), ``run_folder`` (its files: resume, identity, stale runs, done),
+``trainer`` (one optimisation step), ``hooks`` (curves and timing of the steps), ``result``
+(``done.json`` / ``timing.json``), ``tasks`` (the forward pass per supervision kind), ``schedule`` (lr,
 steps, snapshot epochs), ``sampling`` (data order and shards), ``state`` (checkpoint content, RNG,
 config identity), ``validate`` (validation metrics), ``snapshots`` (Fig. 3 data), ``logger``
 (dvclive curves), ``guards`` (non-finite loss), ``distributed`` (process group).

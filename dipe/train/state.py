@@ -6,7 +6,7 @@ A checkpoint holds tensors and plain values only, so it loads with ``torch.load(
 
     {"epoch": completed epochs, "step": completed steps, "depth": state_dict, "pose": state_dict
      (absent without a pose net), "optimizer": state_dict, "scheduler": {...}, "rng": {...},
-     "config": plain nested dict of the resolved Config, "val": {metric: value}, "best": {...},
+     "config": plain nested dict of the resolved Config less base_dir, "val": {metric: value}, "best": {...},
      "world_size": int}
 """
 
@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from dipe.config import Config, to_dict
+from dipe.train.result import stored_config
 
 __all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint",
            "scheduler_state",
@@ -138,7 +139,7 @@ def make_checkpoint(*, epoch: int, step: int, nets: Mapping[str, torch.nn.Module
         "optimizer": optimizer.state_dict(),
         "scheduler": dict(scheduler),
         "rng": capture_rng(),
-        "config": to_dict(cfg),
+        "config": stored_config(to_dict(cfg)),  # no base_dir: the same bytes on every machine
         "code": code_fingerprint(cfg),
         "val": {k: float(v) for k, v in val.items()},
         "best": dict(best),
