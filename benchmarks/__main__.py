@@ -3,7 +3,8 @@
 Each NAME writes ``<out>/<NAME>.json`` (atomically; default ``results/benchmarks/``) and prints a
 short table. Without a NAME: the default set ``step loader checkpoint synth eval pipeline efficiency``;
 ``objective``, ``options``, ``train`` and ``inference`` (eager / TorchScript / ONNX frames per
-second) run when named (minutes of CPU each).
+second) run when named (minutes of CPU each), and ``video_cache`` (training's cache of a video's
+frames: JPEG vs PNG, seconds).
 ``--quick``: smallest sizes and 2 repeats, to check that a benchmark runs (figures meaningless).
 
     ./run.sh python -m benchmarks                    # the default set
@@ -25,7 +26,7 @@ from benchmarks.common import REPO, Settings, write_result
 MODULES = {"step": "step", "objective": "objective", "efficiency": "efficiency", "loader": "loader",
            "checkpoint": "checkpoint", "synth": "synth", "eval": "evaluation", "pipeline": "pipeline",
            "options": "options", "train": "train",
-           "inference": "inference"}
+           "inference": "inference", "video_cache": "video_cache"}
 DEFAULT = ["step", "loader", "checkpoint", "synth", "eval", "pipeline", "efficiency"]
 
 

@@ -182,3 +182,18 @@ def test_quick_inference_times_every_runtime_on_the_same_outputs(tmp_path):
     assert row["torchscript"]["max_rel_diff"] < 1e-4 and row["onnx"]["max_rel_diff"] < 1e-4
     text = inference.report(result)
     assert "192x64" in text and "onnx/eager" in text
+
+
+def test_quick_video_cache_compares_jpeg_with_png_and_measures_the_library_cache(tmp_path):
+    subprocess.run([sys.executable, "-m", "dipe", "synth", "--profile", "smoke", "--quiet"], cwd=REPO,
+                   check=True, stdout=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": str(REPO)})
+    proc = _run("--quick", "--profile", "smoke", "video_cache", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    record = json.loads((tmp_path / "video_cache.json").read_text())
+    rows = {r["format"]: r for r in record["rows"]}
+    assert list(rows) == ["png", "jpeg95_420", "jpeg95_444"]
+    assert rows["png"]["mean_abs_error"] == 0 and rows["png"]["bytes_vs_png"] == 1
+    assert all(r["frames"] == 12 and r["read_fps"] > 0 for r in rows.values())
+    assert 0 < rows["jpeg95_444"]["mean_abs_error"] < 5 and rows["jpeg95_444"]["bytes_vs_png"] < 1
+    assert record["library"]["same_bytes_as"] == ["jpeg95_444"]  # what extract_video writes
+    assert "extract_video (sampling 4:4:4)" in proc.stdout

@@ -162,7 +162,18 @@ def test_folder_dataset_reads_the_right_neighbours_with_stride(tmp_path):
         build_dataset(cfg, "test")
 
 
-def test_a_video_in_place_of_a_folder_is_extracted_once(tmp_path):
+def decoded_frames(video: Path) -> list[np.ndarray]:
+    """Every frame of ``video`` as OpenCV decodes it, (H,W,3) uint8 BGR."""
+    capture = cv2.VideoCapture(str(video))
+    frames = []
+    while True:
+        ok, frame = capture.read()
+        if not ok:
+            return frames
+        frames.append(frame)
+
+
+def test_a_video_in_place_of_a_folder_is_extracted_once_as_jpegs_close_to_its_frames(tmp_path):
     from dipe.data.datasets import build_source
 
     video = write_video(moving_frames(8), tmp_path / "phone.mp4", fps=10)
@@ -170,11 +181,76 @@ def test_a_video_in_place_of_a_folder_is_extracted_once(tmp_path):
     source = build_source(cfg, "train")
     extracted = list_frames(source.frame_path(0).parent)
     assert len(extracted) == 8 and source.sizes == [(W, H)]
+    assert {p.suffix for p in extracted} == {".jpg"}
     done = extracted[0].parent / "done.json"
-    assert json.loads(done.read_text())["frames"] == 8
+    assert json.loads(done.read_text()) == {"video": str(video.resolve()), "frames": 8,
+                                            "format": "jpeg", "quality": 95, "sampling": "4:4:4"}
+    decoded = decoded_frames(video)
+    for k, path in enumerate(extracted):
+        error = np.abs(cv2.imread(str(path)).astype(float) - decoded[k]).mean()
+        assert error < 3.0  # grey levels (of a texture of colour noise): quality 95 keeps the frame
+        if k:  # and it is frame k, not a neighbour (the texture pans 3 px a frame)
+            assert error < np.abs(cv2.imread(str(path)).astype(float) - decoded[k - 1]).mean() / 4
+    assert sum(p.stat().st_size for p in extracted) < 0.5 * sum(
+        len(cv2.imencode(".png", f)[1]) for f in decoded)
     stamp = extracted[0].stat().st_mtime_ns
     build_source(cfg, "val")
     assert extracted[0].stat().st_mtime_ns == stamp  # not extracted again
+    assert [p.name for p in (tmp_path / "cache" / "videos").iterdir()] == [done.parent.name]
+
+
+def test_the_video_cache_is_rebuilt_when_the_video_or_the_quality_changes(tmp_path):
+    from dipe.data.folder import extract_video
+
+    video = write_video(moving_frames(6), tmp_path / "phone.mp4", fps=10)
+    first = extract_video(video, tmp_path / "cache", progress=False)
+    assert extract_video(video, tmp_path / "cache", progress=False) == first
+    coarse = extract_video(video, tmp_path / "cache", progress=False, quality=20)
+    assert coarse != first and not first.exists()  # the other quality's cache is removed
+    assert json.loads((coarse / "done.json").read_text())["quality"] == 20
+    assert sum(p.stat().st_size for p in list_frames(coarse)) < sum(
+        p.stat().st_size for p in list_frames(extract_video(video, tmp_path / "cache", progress=False)))
+    write_video(moving_frames(7, seed=1), video, fps=10)  # the file replaced by another video
+    again = extract_video(video, tmp_path / "cache", progress=False)
+    assert len(list_frames(again)) == 7
+    assert [p.name for p in (tmp_path / "cache" / "videos").iterdir()] == [again.name]
+    other = write_video(moving_frames(5), tmp_path / "other" / "phone.mp4", fps=10)
+    extract_video(other, tmp_path / "cache", progress=False)  # same name, another file: both kept
+    assert again.is_dir() and len(list((tmp_path / "cache" / "videos").iterdir())) == 2
+
+
+def test_an_interrupted_extraction_leaves_no_cache_that_is_taken_as_complete(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    from dipe.data import folder as folder_module
+
+    video = write_video(moving_frames(6), tmp_path / "phone.mp4", fps=10)
+    videos = tmp_path / "cache" / "videos"
+    real_imwrite, written = cv2.imwrite, []
+
+    def imwrite_then_fail(path, image, params=()):
+        if len(written) == 3:
+            raise KeyboardInterrupt  # the user's Ctrl-C in the middle of the extraction
+        written.append(path)
+        return real_imwrite(path, image, params)
+
+    monkeypatch.setattr(folder_module.cv2, "imwrite", imwrite_then_fail)
+    with pytest.raises(KeyboardInterrupt):
+        folder_module.extract_video(video, tmp_path / "cache", progress=False)
+    assert written and not list(videos.iterdir())  # the frames written so far are gone
+    monkeypatch.setattr(folder_module.cv2, "imwrite", real_imwrite)
+    # a killed extraction's work folder (its process is gone) and an incomplete folder in place
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True, check=True).stdout.strip()
+    name = f"phone-{folder_module._video_key(video, 95)}"
+    (videos / f".{name}.tmp{dead}").mkdir()
+    (videos / name).mkdir()
+    (videos / name / "000000.jpg").write_bytes(b"half")
+    folder = folder_module.extract_video(video, tmp_path / "cache", progress=False)
+    assert folder == videos / name and len(list_frames(folder)) == 6
+    assert all(cv2.imread(str(p)) is not None for p in list_frames(folder))
+    assert [p.name for p in videos.iterdir()] == [name]
 
 
 def test_config_errors_of_the_folder_dataset(tmp_path):

@@ -130,6 +130,8 @@ class FolderDataConfig:
     # which the camera is taken not to move; 0 disables the check
     min_motion: float = setting(1.0, **bounds(0))
     cache: str = "data/folder_cache"  # extracted video frames and the generated split lists
+    # JPEG quality of a video's frames in `cache` (changing it extracts the video again)
+    jpeg_quality: int = setting(95, **bounds(1, 100))
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 """``method.dataset: folder``: training on your own camera's frames.
 
 A sequence is a folder of consecutive frames (sorted by file name) or a video file, whose frames
-are extracted once with OpenCV into ``data.folder.cache``. Every ``stride``-th frame is kept. One
+are extracted once with OpenCV into ``data.folder.cache`` as JPEGs of ``data.folder.jpeg_quality``
+(95: under a third of PNG's size, read 2.6 times as fast, about one grey level from the decoded
+frame: ``python -m benchmarks video_cache``). Every ``stride``-th frame is kept. One
 camera for every sequence: ``data.folder.intrinsics`` is a YAML file with ``fx, fy, cx, cy`` in
 pixels plus ``width, height`` (the image size they are for; frames of another size with the same
 aspect ratio are fine, the intrinsics scale with the image), or normalised values (``fx / width``,
@@ -21,6 +23,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -51,6 +55,11 @@ CENTRE_TOLERANCE = 0.3
 ASPECT_TOLERANCE = 1.25
 MOTION_PAIRS = 32  # consecutive pairs the motion check looks at (evenly spread)
 MOTION_SIZE = (128, 96)  # the size frames are compared at (W, H)
+JPEG_QUALITY = 95  # of a video's extracted frames (data.folder.jpeg_quality)
+# their chroma kept at full resolution: a video's frames are chroma-subsampled already, and
+# OpenCV's default 4:2:0 on another grid adds its own loss (benchmarks/video_cache.py)
+JPEG_SAMPLING = "4:4:4"
+_JPEG_PARAMS = [cv2.IMWRITE_JPEG_SAMPLING_FACTOR, cv2.IMWRITE_JPEG_SAMPLING_FACTOR_444]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -181,51 +190,102 @@ def list_frames(folder: Path) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_EXTENSIONS)
 
 
-def _video_cache_dir(video: Path, cache: Path) -> Path:
+def _video_key(video: Path, quality: int) -> str:
+    """What a video's cache is valid for: the file (path, size, modification time) and the JPEG
+    quality of its frames; any change gives another cache folder."""
     stat = video.stat()
-    key = hashlib.sha256(f"{video.resolve()}|{stat.st_size}|{stat.st_mtime_ns}".encode()).hexdigest()[:12]
-    return cache / "videos" / f"{video.stem}-{key}"
+    text = f"{video.resolve()}|{stat.st_size}|{stat.st_mtime_ns}|jpeg{quality}|{JPEG_SAMPLING}"
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def extract_video(video: str | Path, cache: str | Path, progress: bool = True) -> Path:
-    """Extract every frame of ``video`` as PNG into a folder under ``cache`` (once: a finished
-    extraction is recorded in its ``done.json`` and reused). Returns the folder."""
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_caches(video: Path, keep: Path) -> None:
+    """Remove the other caches of ``video`` (an earlier version of the file, another quality) and
+    the temporary folders of extractions of it whose process is gone."""
+    for entry in keep.parent.iterdir():
+        if entry == keep or not entry.is_dir() or not entry.name.lstrip(".").startswith(f"{video.stem}-"):
+            continue
+        if entry.name.startswith("."):  # .<stem>-<key>.tmp<pid>: an extraction's work folder
+            pid = entry.name.rpartition(".tmp")[2]
+            stale = pid.isdigit() and not _pid_alive(int(pid))
+        else:
+            stamp = entry / "done.json"
+            stale = stamp.is_file() and json.loads(stamp.read_text()).get("video") == str(video.resolve())
+        if stale:
+            shutil.rmtree(entry, ignore_errors=True)
+
+
+def extract_video(video: str | Path, cache: str | Path, progress: bool = True,
+                  quality: int = JPEG_QUALITY) -> Path:
+    """Extract every frame of ``video`` as a JPEG of ``quality`` into a folder under ``cache``
+    (once: the folder is reused while the video file and the quality are the same). Returns it.
+
+    The frames are written into a temporary folder that is renamed into place with its
+    ``done.json`` when complete, so an interrupted extraction leaves no folder that is taken for a
+    cache; the caches of earlier versions of the file or another quality are removed then.
+    """
+    from dipe.io import atomic_write_json
+
     video = Path(video)
     if not video.is_file():
         raise DataError(f"{video}: no such video file (data.folder.sequences)")
-    folder = _video_cache_dir(video, Path(cache))
-    stamp = folder / "done.json"
-    if stamp.is_file():
+    folder = Path(cache) / "videos" / f"{video.stem}-{_video_key(video, quality)}"
+    if (folder / "done.json").is_file():
         return folder
-    folder.mkdir(parents=True, exist_ok=True)
     capture = cv2.VideoCapture(str(video))
     if not capture.isOpened():
         raise DataError(f"{video}: OpenCV cannot open this video (unsupported codec or not a video)")
+    work = folder.with_name(f".{folder.name}.tmp{os.getpid()}")
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
     total = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) or None
     count = 0
-    with tqdm(total=total, desc=f"extract {video.name}", unit="frame", disable=not progress) as bar:
-        while True:
-            ok, frame = capture.read()
-            if not ok:
-                break
-            if not cv2.imwrite(str(folder / f"{count:06d}.png"), frame):
-                raise DataError(f"{folder / f'{count:06d}.png'}: cannot write the extracted frame")
-            count += 1
-            bar.update(1)
-    capture.release()
-    if count == 0:
-        raise DataError(f"{video}: no frame could be read from this video")
-    from dipe.io import atomic_write_json
-
-    atomic_write_json(stamp, {"video": str(video.resolve()), "frames": count})
+    try:
+        with tqdm(total=total, desc=f"extract {video.name}", unit="frame", disable=not progress) as bar:
+            while True:
+                ok, frame = capture.read()
+                if not ok:
+                    break
+                path = work / f"{count:06d}.jpg"
+                if not cv2.imwrite(str(path), frame, [cv2.IMWRITE_JPEG_QUALITY, int(quality), *_JPEG_PARAMS]):
+                    raise DataError(f"{path}: cannot write the extracted frame")
+                count += 1
+                bar.update(1)
+        if count == 0:
+            raise DataError(f"{video}: no frame could be read from this video")
+        atomic_write_json(work / "done.json", {"video": str(video.resolve()), "frames": count,
+                                               "format": "jpeg", "quality": int(quality),
+                                               "sampling": JPEG_SAMPLING})
+        if folder.exists() and not (folder / "done.json").is_file():
+            shutil.rmtree(folder)  # an incomplete folder left by an older version of this code
+        try:
+            work.rename(folder)
+        except OSError:  # another process finished the same extraction first
+            if not (folder / "done.json").is_file():
+                raise
+    finally:
+        capture.release()
+        shutil.rmtree(work, ignore_errors=True)
+    _remove_stale_caches(video, folder)
     return folder
 
 
-def sequence_frames(sequence: str | Path, cache: str | Path, stride: int, progress: bool = True) -> list[Path]:
-    """The kept frames (every ``stride``-th) of a sequence: a folder of frames or a video."""
+def sequence_frames(sequence: str | Path, cache: str | Path, stride: int, progress: bool = True,
+                    quality: int = JPEG_QUALITY) -> list[Path]:
+    """The kept frames (every ``stride``-th) of a sequence: a folder of frames or a video (its
+    frames extracted as JPEGs of ``quality``)."""
     sequence = Path(sequence)
     if sequence.suffix.lower() in VIDEO_EXTENSIONS:
-        folder = extract_video(sequence, cache, progress)
+        folder = extract_video(sequence, cache, progress, quality)
     else:
         folder = sequence
     return list_frames(folder)[::stride]
@@ -384,7 +444,7 @@ def build_folder_source(cfg: Any, split: str, progress: bool = True) -> FolderSo
     frames, sizes = [], []
     for sequence in folder.sequences:
         path = _resolve(cfg, sequence)
-        kept = sequence_frames(path, cache, folder.stride, progress)
+        kept = sequence_frames(path, cache, folder.stride, progress, folder.jpeg_quality)
         sizes.append(check_sequence(kept, str(path), intrinsics, folder.stride, folder.min_motion,
                                     min_frames, progress and len(kept) > 200))
         frames.append(kept)
