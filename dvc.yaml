@@ -26,8 +26,7 @@ stages:
           cache: false
       - results/figures/data_contact_sheet.png:
           cache: false
-    metrics:
-      - results/metrics/data/${profile}.json:
+      - results/metrics/data/${profile}.json:  # split sizes and motion patterns: detail, no metric
           cache: false
 
   # The shared start of every mini/smoke training (the paper profile's ImageNet stand-in): the
@@ -92,8 +91,7 @@ stages:
         - runs/${profile}/${item}/done.json:
             cache: false
             persist: true
-      metrics:
-        - runs/${profile}/${item}/dvclive/metrics.json:
+        - runs/${profile}/${item}/dvclive/metrics.json:  # not in git: an out, not a DVC metric
             cache: false
             persist: true
       plots:
@@ -119,8 +117,11 @@ stages:
         - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.evaluate
+      outs:
+        - results/metrics/eigen/${item}.json:  # every figure (dvc.yaml's metrics: the headline)
+            cache: false
       metrics:
-        - results/metrics/eigen/${item}.json:
+        - results/headline/eigen/${item}.json:
             cache: false
 
   eval_benchmark:
@@ -140,8 +141,11 @@ stages:
         - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.evaluate
+      outs:
+        - results/metrics/benchmark/${item}.json:  # every figure (dvc.yaml's metrics: the headline)
+            cache: false
       metrics:
-        - results/metrics/benchmark/${item}.json:
+        - results/headline/benchmark/${item}.json:
             cache: false
 
   eval_regions:
@@ -161,8 +165,11 @@ stages:
         - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.evaluate
+      outs:
+        - results/metrics/regions/${item}.json:  # every figure (dvc.yaml's metrics: the headline)
+            cache: false
       metrics:
-        - results/metrics/regions/${item}.json:
+        - results/headline/regions/${item}.json:
             cache: false
 
   eval_odometry:
@@ -182,8 +189,11 @@ stages:
         - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.evaluate
+      outs:
+        - results/metrics/odometry/${item}.json:  # every figure (dvc.yaml's metrics: the headline)
+            cache: false
       metrics:
-        - results/metrics/odometry/${item}.json:
+        - results/headline/odometry/${item}.json:
             cache: false
 
   eval_cityscapes:
@@ -203,8 +213,11 @@ stages:
         - variants.${item}
         - profiles.${profile}.train
         - profiles.${profile}.evaluate
+      outs:
+        - results/metrics/cityscapes/${item}.json:  # every figure (dvc.yaml's metrics: the headline)
+            cache: false
       metrics:
-        - results/metrics/cityscapes/${item}.json:
+        - results/headline/cityscapes/${item}.json:
             cache: false
 
   # The paper's mechanism on the synthetic world's truth (dipe.truth): the photometric optimum of
@@ -229,8 +242,8 @@ stages:
       - method
       - profiles.${profile}.train
       - profiles.${profile}.evaluate
-    metrics:
-      - results/metrics/truth/${profile}.json:
+    outs:
+      - results/metrics/truth/${profile}.json:  # per pattern and region: detail, no metric
           cache: false
 
   # The claims scorecard: each claim of the paper, the measurement that tests it, our figures

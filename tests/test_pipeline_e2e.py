@@ -8,7 +8,9 @@ Fig. 3 and the qualitative grids. To stay within the suite's time the copy train
 that give every table at least one reproduced row and every figure its inputs (one step
 each); the other rows show "—", as they must when a metrics file is missing. Then a new variant
 in params.yaml makes `dvc status` name exactly its own train and evaluation stages. A second
-`python -m dipe repro` right after the first runs no stage.
+`python -m dipe repro` right after the first runs no stage. One variant no paper row maps
+(``ADDED_VARIANT``, added to params.yaml before the run) lands in ``variants_eigen.{md,csv}``
+with its overrides, and `dvc metrics show` loads every evaluation's headline without error.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import csv
 import io
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -37,6 +40,8 @@ FIGURES = ["fig3_error_distribution.png", "fig4_qualitative_eigen.png",
            "data_contact_sheet.png", "mechanism_optimum.png", "mechanism_kept.png",
            "fig3_by_pattern.png"]
 NEW_VARIANT = "dipe_f0750"
+# a user's new ablation, trained and evaluated (eigen) by the one pipeline run
+ADDED_VARIANT, ADDED_OVERRIDES = "dipe_u1", {"outlier_upper": 1.0}
 
 
 def _tracked_files() -> list[str]:
@@ -93,6 +98,9 @@ def smoke_repo(tmp_path_factory) -> Path:
     params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
                                       for p, names in params["pipeline"]["evaluate"].items()}
     params["pipeline"]["replicates"] = {}
+    params["variants"][ADDED_VARIANT] = {**ADDED_OVERRIDES, "label": "DiPE, u = 1"}
+    params["pipeline"]["train"].append(ADDED_VARIANT)
+    params["pipeline"]["evaluate"]["eigen"].append(ADDED_VARIANT)
     _write_params(root, params)
     git = ["git", "-c", "user.name=dipe-test", "-c", "user.email=test@dipe.invalid"]
     subprocess.run(["git", "init", "-q"], cwd=root, check=True)
@@ -125,6 +133,13 @@ def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
     expected = sorted([f"{p}/{v}.json" for p, vs in params["pipeline"]["evaluate"].items()
                        for v in vs] + ["data/smoke.json", "truth/smoke.json"])
     assert metrics == expected
+    headlines = sorted(p.relative_to(smoke_repo / "results" / "headline").as_posix()
+                       for p in (smoke_repo / "results" / "headline").rglob("*.json"))
+    assert headlines == [m for m in expected if not m.startswith(("data/", "truth/"))]
+    shown = _dvc(smoke_repo, "metrics", "show")
+    assert shown.returncode == 0 and "failed" not in shown.stdout + shown.stderr, shown.stderr
+    assert "results/headline/eigen/dipe.json" in shown.stdout and "abs_rel" in shown.stdout
+    assert "results/metrics/" not in shown.stdout and "dvclive" not in shown.stdout  # outs, not metrics
     truth = json.loads((smoke_repo / "results" / "metrics" / "truth" / "smoke.json").read_text())
     assert truth["mechanism"]["test"]["frames"] > 0 and truth["training"]["snapshots"] is not None
     claims = (smoke_repo / "results" / "tables" / "claims.md").read_text()
@@ -151,6 +166,20 @@ def test_every_table_has_reproduced_and_reported_values(smoke_repo):
         assert tex.count("\\\\\n") == text.count("\n| ") - ("Other methods" in text)
     assert "val_selection_cropped" in (tables / "table_2.md").read_text()
     assert "labelIds 24" in (tables / "table_6.md").read_text()
+
+
+def test_an_added_variant_lands_in_the_variants_table_with_its_overrides(smoke_repo):
+    tables = smoke_repo / "results" / "tables"
+    rows = {r["variant"]: r for r in csv.DictReader(io.StringIO((tables / "variants_eigen.csv").read_text()))}
+    assert ADDED_VARIANT in rows and rows["dipe"]["role"] == "base"
+    row = rows[ADDED_VARIANT]
+    assert row["overrides"] == "outlier_upper: 1.0" and row["label"] == "DiPE, u = 1"
+    metrics = json.loads((smoke_repo / "results" / "metrics" / "eigen" / f"{ADDED_VARIANT}.json").read_text())
+    assert float(row["abs_rel"]) == metrics["metrics"]["abs_rel"]  # its own evaluation's number
+    # (one step of training: flagged as not learned, as every smoke row may be)
+    line = re.compile(rf"^\| `{ADDED_VARIANT}` DiPE, u = 1( ⚠ failed training)? \| {row['role']} \| "
+                      r"`outlier_upper: 1.0` \| \d", re.M)
+    assert line.search((tables / "variants_eigen.md").read_text())
 
 
 def test_figures_and_executed_notebooks(smoke_repo):

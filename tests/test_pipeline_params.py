@@ -55,7 +55,9 @@ def test_one_eval_stage_per_protocol_reading_its_list(dvc_stages):
         assert f"--protocol {protocol}" in body["cmd"] and "--variant ${item}" in body["cmd"]
         assert "runs/${profile}/${item}/checkpoints" in body["deps"]
         assert "variants.${item}" in body["params"] and "variants" not in body["params"]
-        assert list(body["metrics"][0]) == [f"results/metrics/{protocol}/${{item}}.json"]
+        # every figure as a plain output, the headline as the DVC metric (dipe.evaluate.headline)
+        assert [list(o) for o in body["outs"]] == [[f"results/metrics/{protocol}/${{item}}.json"]]
+        assert [list(m) for m in body["metrics"]] == [[f"results/headline/{protocol}/${{item}}.json"]]
 
 
 def test_train_stage_is_per_variant_and_reads_only_its_keys(dvc_stages):
@@ -66,7 +68,9 @@ def test_train_stage_is_per_variant_and_reads_only_its_keys(dvc_stages):
     assert set(body["params"]) == {"profile", "method", "variants.${item}",
                                    "profiles.${profile}.train", "profiles.${profile}.data"}
     assert "runs/${profile}/pretrain" in body["deps"]  # the shared start
-    for out in body["outs"] + body["metrics"] + body["plots"]:
+    assert "metrics" not in body  # dvclive's metrics.json is not in git: a plain output
+    assert {"runs/${profile}/${item}/dvclive/metrics.json"} <= {p for o in body["outs"] for p in o}
+    for out in body["outs"] + body["plots"]:
         (path, opts), = out.items()
         assert path.startswith("runs/${profile}/${item}/")
         assert opts["cache"] is False and opts["persist"] is True

@@ -2,7 +2,9 @@
 
 ``evaluate(cfg, protocol)`` loads the variant's checkpoint, streams the protocol's samples from
 ``dipe.data`` through the networks and the pure protocol code of this package, and writes (and
-returns) one JSON object holding every number the paper's table needs plus what produced it:
+returns) one JSON object holding every number the paper's table needs plus what produced it
+(and beside it its headline, ``results/headline/<protocol>/<variant>.json``:
+``dipe.evaluate.headline``):
 
 * ``protocol``, ``variant``, ``label`` (``cfg.method.label``), ``profile``, ``supervision``;
 * ``checkpoint``: path (relative to the repository), ``kind`` (best/last), ``epoch``, ``step``;
@@ -227,9 +229,11 @@ def evaluate(cfg: Any, protocol: str, write: bool = True, progress: bool = True,
         **body,
     }
     if write:
+        from dipe.evaluate.headline import write_headline
         from dipe.io import atomic_write_json
 
         path = metrics_path(cfg, protocol)
         atomic_write_json(path, result)
+        write_headline(cfg.results_dir, result)  # its few figures: what `dvc metrics show` prints
         result["path"] = str(path)
     return result
