@@ -41,7 +41,9 @@ def test_stored_notebooks_have_no_outputs_stable_ids_and_a_parameters_cell():
         code = [c for c in nb["cells"] if c["cell_type"] == "code"]
         assert all(c["outputs"] == [] and c["execution_count"] is None for c in code)
         params = [c for c in code if "parameters" in c["metadata"].get("tags", [])]
-        assert len(params) == 1 and 'profile = "smoke"' in "".join(params[0]["source"])
+        # the study's notebook reads its own pipeline's results, under no profile
+        expected = 'results_dir = None' if stage == "07_study" else 'profile = "smoke"'
+        assert len(params) == 1 and expected in "".join(params[0]["source"])
 
 
 def test_regeneration_is_byte_identical_and_an_edit_is_caught(tmp_path):

@@ -41,7 +41,7 @@ DATA = DataConfig(root="unused")
 # keep it. A change meant to change the world (geometry, textures, formats, draws): check the new
 # world (e.g. ``python -m dipe synth --profile smoke --out DIR --contact-sheet sheet.png``), then
 # set this to the digest the failing test prints, saying in the commit why the world changed.
-TINY_CONTENT_SHA256 = "8fda594abba2f950be147a57d955eda22764ae7f237ec81f63036d068ff1b56c"
+TINY_CONTENT_SHA256 = "6fac03d7b2170beebeec1e5a75ccae41de5414ab2aa13fc85403e4e2fc7eabc9"
 
 
 def _digest(root: Path) -> dict[str, str]:
