@@ -74,6 +74,9 @@ stages:
         - dipe/geometry.py
         - dipe/config
         - dipe/evaluate/eigen.py  # validation follows the evaluator's Eigen rules
+        - dipe/evaluate/regions.py  # and its region protocol for the per-pattern curves
+        - dipe/evaluate/bias.py
+        - dipe/evaluate/bootstrap.py
         - dipe/metrics.py
       params:
         - profile

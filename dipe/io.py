@@ -6,6 +6,8 @@ half-written file where a complete one is expected.
 
 from __future__ import annotations
 
+import hashlib
+
 import json
 import math
 import os
@@ -17,6 +19,15 @@ from dipe.errors import CheckpointError
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "atomic_torch_save",
            "load_checkpoint", "read_json"]
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 (hex) of a file's bytes, read in 1 MiB blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:

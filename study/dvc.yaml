@@ -28,6 +28,8 @@ stages:
       - dipe/config
       - dipe/evaluate/eigen.py
       - dipe/evaluate/regions.py  # validation's per-pattern curves
+      - dipe/evaluate/bias.py
+      - dipe/evaluate/bootstrap.py
       - dipe/metrics.py
     params: &train_params
       - method

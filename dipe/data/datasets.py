@@ -384,7 +384,7 @@ def build_dataset(cfg: Any, split: str, augment: bool | None = None, with_depth:
         resize=cfg.data.resize,
         stereo_baseline=MONODEPTH2_STEREO_BASELINE if method.stereo_baseline == "monodepth2" else None,
         K_normalised=fixed_intrinsics(cfg),
-        oracle="oracle" in method.masks and split == "train",
+        oracle="oracle" in method.masks and not test,  # validation too: its loss and snapshots
         with_truth=split == "val" and with_depth and has_truth(cfg),
     )
     if options.oracle and not has_truth(cfg):

@@ -55,9 +55,9 @@ def check_size(height: int | None, width: int | None) -> None:
 
 def _authors_record(folder: Path) -> dict[str, Any]:
     from dipe.nets.authors import AUTHORS_FILES
-    from dipe.nets.weights import sha256_of
+    from dipe.io import file_sha256
 
-    files = {name: sha256_of(folder / name) for name in AUTHORS_FILES if (folder / name).is_file()}
+    files = {name: file_sha256(folder / name) for name in AUTHORS_FILES if (folder / name).is_file()}
     digest = hashlib.sha256("".join(f"{name} {h}\n" for name, h in files.items()).encode()).hexdigest()
     return {"sha256": digest, "sha256_of": "the lines '<file> <sha256>' of the files below",
             "files": files}
@@ -69,7 +69,7 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
     ``height``/``width`` only matter for an authors' folder that records no training size;
     ``pose=False``: the pose network is not read (``source.pose`` is None)."""
     from dipe.nets import OrdinalDepthNet
-    from dipe.nets.weights import sha256_of
+    from dipe.io import file_sha256
     from dipe.predict.model import load_predictor, resolve_checkpoint
 
     check_size(height, width)
@@ -85,7 +85,7 @@ def load_source(path: str | Path, height: int | None = None, width: int | None =
     else:
         predictor = load_predictor(resolved, "cpu")
         training = (predictor.height, predictor.width)
-        record = {"sha256": sha256_of(resolved)}
+        record = {"sha256": file_sha256(resolved)}
         pose_net, pose_input, frame_ids = _our_pose(resolved) if pose else (None, None, None)
     info = predictor.info
     record = {"path": str(resolved), "layout": info.get("layout"), **record,

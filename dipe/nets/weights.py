@@ -10,15 +10,13 @@ prefix itself. Nothing else in the project downloads. Every file loads with
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import torch
 
-from dipe.io import load_checkpoint
+from dipe.io import file_sha256, load_checkpoint
 
-__all__ = ["IMAGENET_URLS", "fetch_imagenet_state_dict", "encoder_state_dict", "decoder_state_dict",
-           "sha256_of"]
+__all__ = ["IMAGENET_URLS", "fetch_imagenet_state_dict", "encoder_state_dict", "decoder_state_dict"]
 
 IMAGENET_URLS = {
     18: "https://download.pytorch.org/models/resnet18-f37072fd.pth",
@@ -26,14 +24,6 @@ IMAGENET_URLS = {
 }
 """torchvision's official ImageNet (IMAGENET1K_V1) ResNet weights; the name carries the first
 hex digits of the file's SHA-256."""
-
-
-def sha256_of(path: str | Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def fetch_imagenet_state_dict(num_layers: int, progress: bool = True) -> dict[str, torch.Tensor]:
@@ -48,7 +38,7 @@ def fetch_imagenet_state_dict(num_layers: int, progress: bool = True) -> dict[st
     name = url.rsplit("/", 1)[-1]
     cached = Path(torch.hub.get_dir()) / "checkpoints" / name
     expected = name.rsplit("-", 1)[-1].split(".")[0]
-    if cached.is_file() and not sha256_of(cached).startswith(expected):
+    if cached.is_file() and not file_sha256(cached).startswith(expected):
         raise ValueError(f"{cached}: SHA-256 does not start with {expected}; delete the file and "
                          "fetch it again")
     return state

@@ -14,7 +14,6 @@ Imports of the project: ``dipe.errors``, ``dipe.io`` (reading the JSON) and
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from dipe.errors import DipeInputError
+from dipe.io import file_sha256
 
 __all__ = ["EXPORT_VERSION", "FORMATS", "ExportedModelError", "ExportedModel", "ExportedPredictor",
            "sidecar_path", "read_sidecar", "file_sha256", "load_exported"]
@@ -40,15 +40,6 @@ def sidecar_path(model: str | Path) -> Path:
     """The JSON written beside an exported model: ``depth.onnx`` -> ``depth.onnx.json``."""
     model = Path(model)
     return model.with_name(model.name + ".json")
-
-
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 (hex) of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def read_sidecar(model: str | Path) -> dict[str, Any]:
