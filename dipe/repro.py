@@ -184,10 +184,13 @@ def dvc_upstream(root: str | Path = ".") -> dict[str, set[str]]:
     return upstream
 
 
-def dvc_stale(root: str | Path = ".") -> set[str]:
-    """The stages of the repository at ``root`` that ``dvc status --json`` reports changed (one DVC
-    call; it waits for the repository's lock), by name. Raises RuntimeError when DVC fails."""
-    proc = subprocess.run(_dvc("--wait-for-lock", "status", "--json"), cwd=root, capture_output=True, text=True)
+def dvc_stale(root: str | Path = ".", pipeline_file: str | None = None) -> set[str]:
+    """The stages of the repository at ``root`` (of ``pipeline_file`` only, e.g. ``dvc.yaml``)
+    that ``dvc status --json`` reports changed (one DVC call; it waits for the repository's
+    lock), by name. Raises RuntimeError when DVC fails."""
+    targets = [pipeline_file] if pipeline_file else []
+    proc = subprocess.run(_dvc("--wait-for-lock", "status", "--json", *targets), cwd=root,
+                          capture_output=True, text=True)
     if proc.returncode:
         raise RuntimeError(f"dvc status failed (exit {proc.returncode}): {proc.stderr.strip()}")
     return set(json.loads(proc.stdout or "{}"))
@@ -336,7 +339,7 @@ def main(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     forced = any(option in ("-f", "--force") for option in options)
     try:
-        stale = set(all_lane_stages) if forced else dvc_stale()
+        stale = set(all_lane_stages) if forced else dvc_stale(".", pipeline.file)
     except RuntimeError as err:
         print(f"error: {err}", file=sys.stderr)
         return 1

@@ -120,9 +120,9 @@ stages:
       - results/study/metrics/regions
     params:
       - study
-    outs:
+    outs:  # paired.json, the compact figures, is no DVC metric: until the study has run it is
+           # missing, and `dvc metrics show` would say it failed to load
       - results/notebooks/07_study.ipynb: {cache: false}
       - results/study/tables: {cache: false}
       - results/study/figures: {cache: false}
-    metrics:
       - results/study/metrics/paired.json: {cache: false}

@@ -98,6 +98,8 @@ def smoke_repo(tmp_path_factory) -> Path:
     params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
                                       for p, names in params["pipeline"]["evaluate"].items()}
     params["pipeline"]["replicates"] = {}
+    # the study pipeline (study/dvc.yaml, not run here) must still name kept variants
+    params["study"] = {"paired": ["baseline2", "dipe"], "seeds": [0], "single": ["monodepth2_m"]}
     params["variants"][ADDED_VARIANT] = {**ADDED_OVERRIDES, "label": "DiPE, u = 1"}
     params["pipeline"]["train"].append(ADDED_VARIANT)
     params["pipeline"]["evaluate"]["eigen"].append(ADDED_VARIANT)
@@ -212,14 +214,14 @@ def test_a_second_repro_right_after_the_first_runs_no_stage(smoke_repo):
 
 
 def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):
-    status = _dvc(smoke_repo, "status", "--json")
+    status = _dvc(smoke_repo, "status", "--json", "dvc.yaml")  # the study's pipeline is not run here
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
     params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     params["variants"][NEW_VARIANT] = {"scale_factor": 0.75, "label": "DiPE, f = 0.75"}
     params["pipeline"]["train"].append(NEW_VARIANT)
     params["pipeline"]["evaluate"]["eigen"].append(NEW_VARIANT)
     _write_params(smoke_repo, params)
-    status = _dvc(smoke_repo, "status", "--json")
+    status = _dvc(smoke_repo, "status", "--json", "dvc.yaml")  # the study's pipeline is not run here
     assert status.returncode == 0, status.stderr
     assert set(json.loads(status.stdout)) == {f"train@{NEW_VARIANT}", f"eval_eigen@{NEW_VARIANT}"}
     # (`dvc repro --dry` cannot show it: DVC checks the evaluation's dependency, the checkpoint
