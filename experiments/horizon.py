@@ -1,0 +1,139 @@
+"""The learning horizon: when does a row stop seeing through the moving vehicles?
+
+Trains four rows (the DORN-style depth-supervised row, Monodepth2-M, DiPE w/o outlier masking,
+DiPE; seed 0) to 16x the default length, 2,304 steps of batch 4, validating every 144 steps (one
+epoch of 144 steps, the rate x0.2 after epoch 11), on the study's profile (mini's world and shared
+start), with the pipeline's own trainer. The trainer logs, per motion pattern of the validation
+drives, abs rel and the bias (median log ratio, + = too far) against the world's exact depth
+(``val/<pattern>/abs_rel``, ``val/<pattern>/bias``). The report gives each row's first validation
+step at which it has learned the vehicles (|bias| <= 0.10 on similarly and dissimilarly moving
+ones and dynamic abs rel <= 0.30), or that it has not by the last one, and draws the curves.
+
+    python experiments/horizon.py train --row dipe          # one row, resumable (about 40 min of a core)
+    python experiments/horizon.py report                    # experiments/results/horizon.json + figures/horizon.png
+
+Run two rows at a time on two cores (``taskset -c 0`` / ``-c 1``). The runs go to
+``runs/horizon/study/<row>_seed0/`` and resume bit for bit after an interruption.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Mapping, Sequence
+
+REPO = Path(__file__).resolve().parents[1]
+RUNS = REPO / "runs" / "horizon"
+ROWS = ("dorn", "monodepth2_m", "baseline2_weighted", "dipe")
+OVERRIDES = ("train.epochs=16", "train.steps_per_epoch=144", "train.lr_milestones=[11]",
+             f"paths.runs={RUNS}")
+BIAS_LIMIT = 0.10
+DYNAMIC_ABS_REL_LIMIT = 0.30
+CURVES = ("dynamic/abs_rel", "similar/bias", "dissimilar/bias", "background/abs_rel", "abs_rel")
+
+
+def run_folder(row: str) -> Path:
+    return RUNS / "study" / f"{row}_seed0"
+
+
+def read_curve(path: Path) -> list[tuple[int, float]]:
+    """A dvclive ``.tsv`` (``step<TAB>value``) as [(step, value)]."""
+    with open(path) as handle:
+        reader = csv.reader(handle, delimiter="\t")
+        next(reader)
+        return [(int(step), float(value)) for step, value in reader]
+
+
+def read_curves(folder: Path) -> dict[str, list[tuple[int, float]]]:
+    """A run's validation curves of :data:`CURVES` that exist."""
+    base = folder / "dvclive" / "plots" / "metrics" / "val"
+    return {name: read_curve(base / f"{name}.tsv") for name in CURVES if (base / f"{name}.tsv").is_file()}
+
+
+def learned_step(curves: Mapping[str, Sequence[tuple[int, float]]], bias_limit: float = BIAS_LIMIT,
+                 dynamic_limit: float = DYNAMIC_ABS_REL_LIMIT) -> int | None:
+    """The first validation step at which |similar bias| and |dissimilar bias| are at most
+    ``bias_limit`` and dynamic abs rel at most ``dynamic_limit`` (None: at no step)."""
+    needed = ("similar/bias", "dissimilar/bias", "dynamic/abs_rel")
+    if not all(name in curves for name in needed):
+        return None
+    by_step = [dict(curves[name]) for name in needed]
+    for step in sorted(set.intersection(*(set(c) for c in by_step))):
+        similar, dissimilar, dynamic = (c[step] for c in by_step)
+        if abs(similar) <= bias_limit and abs(dissimilar) <= bias_limit and dynamic <= dynamic_limit:
+            return step
+    return None
+
+
+def train(row: str) -> int:
+    command = [sys.executable, "-m", "dipe", "train", "--profile", "study", "--variant", f"{row}_seed0",
+               *[x for o in OVERRIDES for x in ("--set", o)]]
+    return subprocess.run(command, cwd=REPO).returncode
+
+
+def report(out: Path, figure: Path) -> dict:
+    summary = {"overrides": list(OVERRIDES), "bias_limit": BIAS_LIMIT,
+               "dynamic_abs_rel_limit": DYNAMIC_ABS_REL_LIMIT, "rows": {}}
+    curves_by_row = {}
+    for row in ROWS:
+        curves = read_curves(run_folder(row))
+        if not curves:
+            continue
+        curves_by_row[row] = curves
+        last = {name: values[-1] for name, values in curves.items()}
+        summary["rows"][row] = {"learned_step": learned_step(curves),
+                                "last_step": max(step for step, _ in curves["abs_rel"]),
+                                "last": {name: value for name, (_, value) in last.items()},
+                                "curves": {name: values for name, values in curves.items()}}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(summary, indent=1) + "\n")
+    if curves_by_row:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
+        for ax, name in zip(axes, ("dynamic/abs_rel", "similar/bias", "dissimilar/bias")):
+            for row, curves in curves_by_row.items():
+                if name in curves:
+                    steps, values = zip(*curves[name])
+                    ax.plot(steps, values, label=row)
+            limit = DYNAMIC_ABS_REL_LIMIT if name.endswith("abs_rel") else BIAS_LIMIT
+            ax.axhline(limit, color="0.5", linestyle="--", linewidth=0.8)
+            if name.endswith("bias"):
+                ax.axhline(-limit, color="0.5", linestyle="--", linewidth=0.8)
+            ax.set_title(f"validation {name}", fontsize=9)
+            ax.set_xlabel("step")
+        axes[-1].legend(fontsize=7, loc="upper right")
+        fig.tight_layout()
+        figure.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(figure, dpi=120)
+    return summary
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("train", help="train one row to the horizon (resumes)")
+    run.add_argument("--row", choices=ROWS, required=True)
+    rep = sub.add_parser("report", help="the learned steps and the curves")
+    rep.add_argument("--out", type=Path, default=REPO / "experiments" / "results" / "horizon.json")
+    rep.add_argument("--figure", type=Path, default=REPO / "experiments" / "figures" / "horizon.png")
+    args = parser.parse_args(argv)
+    if args.command == "train":
+        return train(args.row)
+    summary = report(args.out, args.figure)
+    for row, entry in summary["rows"].items():
+        when = entry["learned_step"]
+        print(f"{row}: " + (f"learned the vehicles at step {when}" if when is not None
+                            else f"not learned by step {entry['last_step']}"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
