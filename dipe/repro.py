@@ -39,9 +39,9 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Collection, Mapping, Sequence
+from typing import Any, Callable, Collection, Mapping, Sequence
 
-__all__ = ["PIPELINES", "Pipeline", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
+__all__ = ["PIPELINES", "Pipeline", "study_training_order", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
            "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult"]
 
 LOG_DIR = Path("runs") / "repro-logs"
@@ -129,6 +129,26 @@ def lane_stages(stage_names: Sequence[str], pipeline: Pipeline = PIPELINES["defa
     names = [name.strip() for name in stage_names if name.strip()]
     evaluations = [n for n in names if n.startswith(pipeline.eval_prefix) and "@" in n]
     return evaluations + train_stages(names, pipeline)
+
+
+STUDY_FIRST_SEEDS = 3
+"""The study trains the pairs of its first three seeds, then its single rows, then the other
+pairs: a study cut short (it spans sessions) has whole pairs and its ceiling first."""
+
+
+def study_training_order(stages: Sequence[str], study: Any) -> list[str]:
+    """The study's training stages (``...study_train@<variant>-<seed>``,
+    ``...study_train_single@<variant>``) in the order they should train: the pairs of the first
+    :data:`STUDY_FIRST_SEEDS` seeds (ablation, then method, seed by seed), the single rows, the
+    remaining pairs; other stages keep their place at the end."""
+    order: list[str] = []
+    pairs = [(seed, variant) for seed in study.seeds for variant in (study.ablation, study.method)]
+    first, rest = pairs[:2 * STUDY_FIRST_SEEDS], pairs[2 * STUDY_FIRST_SEEDS:]
+    wanted = ([f"study_train@{v}-{s}" for s, v in first] + [f"study_train_single@{v}" for v in study.single]
+              + [f"study_train@{v}-{s}" for s, v in rest])
+    by_name = {stage.split(":")[-1]: stage for stage in stages}
+    order = [by_name[name] for name in wanted if name in by_name]
+    return order + [stage for stage in stages if stage not in order]
 
 
 def stage_needs(stages: Collection[str], upstream: Mapping[str, Collection[str]]) -> dict[str, set[str]]:
@@ -335,6 +355,12 @@ def main(args: argparse.Namespace) -> int:
         print(listed.stderr, file=sys.stderr)
         return 1
     all_lane_stages = lane_stages(listed.stdout.splitlines(), pipeline)
+    if args.study:
+        from dipe.config import load_params, study_runs
+
+        trainings = train_stages(all_lane_stages, pipeline)
+        evaluations = [s for s in all_lane_stages if s not in trainings]
+        all_lane_stages = evaluations + study_training_order(trainings, study_runs(load_params()))
     upstream = dvc_upstream()
     start = time.perf_counter()
     forced = any(option in ("-f", "--force") for option in options)

@@ -228,3 +228,15 @@ def test_the_study_pipeline_has_its_own_lane_stages():
         "study/dvc.yaml:study_eval@dipe-0", "study/dvc.yaml:study_train@dipe-0",
         "study/dvc.yaml:study_train_single@dorn"]
     assert stage_log("study/dvc.yaml:study_train@dipe-0").name == "study_dvc.yaml_study_train@dipe-0.log"
+
+
+def test_the_study_trains_whole_pairs_and_its_ceiling_first():
+    from dipe.config import study_runs
+    from dipe.repro import study_training_order
+
+    study = study_runs({"variants": {"abl": {}, "dipe": {}, "oracle": {}},
+                        "study": {"paired": ["abl", "dipe"], "seeds": [0, 1, 2, 3], "single": ["oracle"]}})
+    listed = [f"study/dvc.yaml:study_train@{v}-{s}" for v in ("abl", "dipe") for s in range(4)]
+    listed.append("study/dvc.yaml:study_train_single@oracle")
+    names = [s.split("@")[1] for s in study_training_order(listed, study)]
+    assert names == ["abl-0", "dipe-0", "abl-1", "dipe-1", "abl-2", "dipe-2", "oracle", "abl-3", "dipe-3"]
