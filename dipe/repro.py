@@ -350,7 +350,7 @@ def main(args: argparse.Namespace) -> int:
     print("repro: the trainings' inputs (dvc repro pretrain)", flush=True)
     if subprocess.run(_dvc("repro", *options, "pretrain")).returncode:
         return 1
-    listed = subprocess.run(_dvc("stage", "list", "--name-only"), capture_output=True, text=True)
+    listed = subprocess.run(_dvc("stage", "list", "--name-only", pipeline.file), capture_output=True, text=True)
     if listed.returncode:
         print(listed.stderr, file=sys.stderr)
         return 1
