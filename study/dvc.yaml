@@ -81,6 +81,8 @@ stages:
     outs:
       - results/study/metrics/eigen/${item.variant}_seed${item.seed}.json: {cache: false}
       - results/study/metrics/regions/${item.variant}_seed${item.seed}.json: {cache: false}
+      - results/study/headline/eigen/${item.variant}_seed${item.seed}.json: {cache: false}
+      - results/study/headline/regions/${item.variant}_seed${item.seed}.json: {cache: false}
 
   study_eval_single:
     foreach: ${study.single}
@@ -104,6 +106,8 @@ stages:
       outs:
         - results/study/metrics/eigen/${item}_seed0.json: {cache: false}
         - results/study/metrics/regions/${item}_seed0.json: {cache: false}
+        - results/study/headline/eigen/${item}_seed0.json: {cache: false}
+        - results/study/headline/regions/${item}_seed0.json: {cache: false}
 
   # The study's Table IV, the paired differences DiPE - ablation per seed and their verdicts
   study_report:
