@@ -21,7 +21,6 @@ from dipe.train.guards import first_non_finite
 from dipe.train.logger import truncate_curves
 from dipe.train.sampling import epoch_indices, validation_indices
 from dipe.config import ConfigError
-from dipe.errors import CheckpointError
 from dipe.optim import adam
 from dipe.train.schedule import (learning_rate, per_rank_batch, snapshot_epochs, step_learning_rate,
                                  steps_per_epoch)
