@@ -141,7 +141,6 @@ def study_training_order(stages: Sequence[str], study: Any) -> list[str]:
     ``...study_train_single@<variant>``) in the order they should train: the pairs of the first
     :data:`STUDY_FIRST_SEEDS` seeds (ablation, then method, seed by seed), the single rows, the
     remaining pairs; other stages keep their place at the end."""
-    order: list[str] = []
     pairs = [(seed, variant) for seed in study.seeds for variant in (study.ablation, study.method)]
     first, rest = pairs[:2 * STUDY_FIRST_SEEDS], pairs[2 * STUDY_FIRST_SEEDS:]
     wanted = ([f"study_train@{v}-{s}" for s, v in first] + [f"study_train_single@{v}" for v in study.single]
