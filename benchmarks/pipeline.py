@@ -2,9 +2,14 @@
 
 ``dvc.lock`` records no times, so they come from what the stages leave behind:
 
-- notebook stages: papermill's metadata in the executed notebook (``metadata.papermill``:
-  ``duration`` in seconds, ``start_time``, ``end_time``) of every ``results/notebooks/*.ipynb``
-  that a stage's ``cmd`` in ``dvc.yaml`` writes;
+- the whole ``python -m dipe repro`` (world, shared start, trainings, evaluations, notebooks):
+  ``runs/repro-logs/repro.json``, its wall seconds in all and per phase, per pipeline;
+- notebook stages (every stage whose ``cmd`` in ``dvc.yaml`` writes a
+  ``results/notebooks/*.ipynb``): papermill's times in the executed notebook
+  (``metadata.papermill``: ``duration`` in seconds, ``start_time``, ``end_time``) where it still
+  has them; the stages scrub them (``dipe.report.scrub``), and then they come from
+  ``runs/repro-logs/stages.json``, where ``python -m dipe repro`` timed every stage that
+  ``dvc repro`` ran outside its lanes (``duration``: DVC's checks of the stage included);
 - training runs: ``seconds`` (and ``samples_per_second``, ``peak_memory_mb``) in each
   ``<paths.runs>/<profile>/<variant>/timing.json`` of the active profile (in ``done.json`` for runs
   older than that file), ``steps`` from its ``done.json``, and when that was written
@@ -18,7 +23,7 @@
   a ``dipe repro`` that finds no lane stage stale runs no lane and leaves it as it was);
   ``evaluation_seconds``: the evaluations' seconds among them.
 
-A stage whose notebook is missing is listed with ``duration`` null (not run yet here).
+A stage whose times are in neither is listed with ``duration`` null (not run yet here).
 ``span_seconds``: from the earliest start to the latest end among the notebooks.
 """
 
@@ -28,12 +33,12 @@ import json
 import re
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import yaml
 
 from benchmarks.common import REPO, Settings, table
-from dipe.repro import LANES_RECORD
+from dipe.repro import LANES_RECORD, REPRO_RECORD, STAGE_TIMES
 
 NAME = "pipeline"
 NOTEBOOK = re.compile(r"results/notebooks/[\w.-]+\.ipynb")
@@ -62,6 +67,31 @@ def papermill_timing(path: Path) -> dict[str, Any]:
         raise ValueError(f"{path}: no papermill metadata ({err})") from None
     return {"duration": meta.get("duration"), "start_time": meta.get("start_time"),
             "end_time": meta.get("end_time"), "exception": meta.get("exception")}
+
+
+def read_record(path: Path) -> dict[str, Any]:
+    """A JSON record of ``runs/repro-logs`` ({} where there is none: not run here)."""
+    if not path.is_file():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not JSON ({err})") from None
+
+
+def notebook_timing(root: Path, stage: str, notebook: str, timed: Mapping[str, Any]) -> dict[str, Any]:
+    """The times of ``stage``, which writes ``notebook`` (relative to ``root``): papermill's, where
+    the executed notebook still has them, else those ``python -m dipe repro`` took of the stage
+    (``timed``: :data:`STAGE_TIMES`); ``duration`` None where neither has them."""
+    from datetime import timedelta
+
+    path = root / notebook
+    timing = papermill_timing(path) if path.is_file() else {"duration": None}
+    if timing.get("duration") is None and stage in timed:
+        seconds, started = timed[stage]["seconds"], timed[stage]["started"]
+        ended = datetime.fromisoformat(started) + timedelta(seconds=seconds)
+        timing = {**timing, "duration": seconds, "start_time": started, "end_time": ended.isoformat()}
+    return timing
 
 
 def training_runs(runs: Path) -> list[dict[str, Any]]:
@@ -101,11 +131,9 @@ def read_lane_record(record: Path) -> list[dict[str, Any]]:
 
 def collect(root: Path, runs: Path) -> dict[str, Any]:
     """The timings of the repository at ``root`` (its dvc.yaml and results/notebooks) and ``runs``."""
-    stages = []
-    for name, notebook in notebook_stages(root / "dvc.yaml").items():
-        path = root / notebook
-        timing = papermill_timing(path) if path.is_file() else {"duration": None}
-        stages.append({"stage": name, "notebook": notebook, **timing})
+    timed = read_record(root / STAGE_TIMES)
+    stages = [{"stage": name, "notebook": notebook, **notebook_timing(root, name, notebook, timed)}
+              for name, notebook in notebook_stages(root / "dvc.yaml").items()]
     stamps = [(s["start_time"], s["end_time"]) for s in stages if s.get("start_time") and s.get("end_time")]
     span = None
     if stamps:
@@ -117,7 +145,7 @@ def collect(root: Path, runs: Path) -> dict[str, Any]:
     training = training_span(trained)
     lanes = read_lane_record(root / LANES_RECORD)
     evaluations = [s for s in lanes if s["stage"].startswith("eval_") and s.get("seconds") is not None]
-    return {"stages": stages, "span_seconds": span, "lane_stages": lanes,
+    return {"repro": read_record(root / REPRO_RECORD), "stages": stages, "span_seconds": span, "lane_stages": lanes,
             "evaluations": len(evaluations), "evaluation_seconds": sum(s["seconds"] for s in evaluations),
             "notebook_seconds": sum(s["duration"] or 0.0 for s in stages),
             "training_runs": trained, "training_seconds": training_seconds,
@@ -136,10 +164,15 @@ def run(settings: Settings) -> dict:
 
 
 def report(result: dict) -> str:
+    lines = []
+    for pipeline, entry in (result.get("repro") or {}).items():
+        phases = ", ".join(f"{k} {v:.0f} s" for k, v in entry.get("phases", {}).items())
+        lines.append(f"last `python -m dipe repro` ({pipeline} pipeline, started {entry['started']}): "
+                     f"{entry['seconds']:.0f} s ({entry['seconds'] / 60:.1f} min; {phases}), exit {entry['returncode']}")
     rows = [[s["stage"], "not run" if s["duration"] is None else f"{s['duration']:.1f}",
              s.get("end_time") or ""] for s in result["stages"]]
-    lines = [f"pipeline stages (profile {result['profile']}), from the executed notebooks",
-             table(rows, ["stage", "seconds", "finished"])]
+    lines += [f"pipeline stages (profile {result['profile']}), from the executed notebooks",
+              table(rows, ["stage", "seconds", "finished"])]
     if result["span_seconds"] is not None:
         lines.append(f"first start to last end: {result['span_seconds']:.0f} s")
     runs = result["training_runs"]

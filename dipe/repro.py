@@ -25,7 +25,9 @@ It is the pipeline ``dvc repro`` runs, with the same stages, commands and ``dvc.
 whose inputs did not change is skipped, as ``dvc repro`` would. The numbers do not depend on the
 number of lanes where ``train.cpu_threads`` fixes each training's thread count (``mini``: 1).
 Each lane stage's output goes to ``runs/repro-logs/<stage>.log``, when each started and how long it
-ran to ``runs/repro-logs/lanes.json`` (left as it was when no lane stage is stale).
+ran to ``runs/repro-logs/lanes.json`` (left as it was when no lane stage is stale), how long each
+other stage ran to ``runs/repro-logs/stages.json``, and the whole run's wall time per phase to
+``runs/repro-logs/repro.json`` (``python -m benchmarks pipeline`` reads them).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -42,12 +45,21 @@ from pathlib import Path
 from typing import Any, Callable, Collection, Mapping, Sequence
 
 __all__ = ["PIPELINES", "Pipeline", "study_training_order", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
-           "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult"]
+           "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult", "REPRO_RECORD",
+           "STAGE_TIMES", "record_repro", "stage_times", "run_dvc_timed"]
 
 LOG_DIR = Path("runs") / "repro-logs"
 LANES_RECORD = LOG_DIR / "lanes.json"
 """Each lane stage's start and seconds (:meth:`LaneResult.record`), written when the lanes finish
 (not written when no lane stage was stale)."""
+REPRO_RECORD = LOG_DIR / "repro.json"
+"""The last ``python -m dipe repro`` of each pipeline: when it started, its wall seconds in all and
+per phase (``inputs``: ``dvc repro pretrain``; ``lanes``; ``rest``), its exit code."""
+STAGE_TIMES = LOG_DIR / "stages.json"
+"""Each stage that ``dvc repro`` ran outside the lanes (the data, the shared start, the notebooks):
+when DVC said it was running it (UTC, ISO 8601) and the wall seconds until the next stage or the
+end, DVC's own checks included; entries of stages a later run skipped are kept."""
+RUNNING_STAGE = re.compile(r"^Running stage '(?P<stage>[^']+)':")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -330,13 +342,89 @@ def _tail(path: Path, lines: int = 15) -> str:
         return "(no log)"
 
 
+def record_repro(path: Path, pipeline: str, started: float, seconds: float, phases: Mapping[str, float],
+                 code: int) -> None:
+    """Write ``pipeline``'s entry of the repro record at ``path`` (:data:`REPRO_RECORD`): its
+    start (UTC, ISO 8601; ``started`` in seconds since the epoch), wall ``seconds`` in all and per
+    phase, exit code; other pipelines' entries are kept."""
+    from datetime import datetime, timezone
+
+    from dipe.io import atomic_write_json
+
+    record: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            record = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            record = {}
+    record[pipeline] = {"started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
+                        "seconds": round(seconds, 1),
+                        "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
+    atomic_write_json(path, record)
+
+
+def stage_times(lines: Sequence[tuple[float, str]], end: float) -> dict[str, dict[str, float]]:
+    """stage -> ``{"start", "seconds"}`` from ``dvc repro``'s output lines, each with the time it
+    arrived (seconds since the epoch): a stage runs from its ``Running stage '<name>':`` line to
+    the next one, or to ``end``."""
+    starts = [(t, m["stage"]) for t, line in lines if (m := RUNNING_STAGE.match(line))]
+    ends = [t for t, _ in starts[1:]] + [end]
+    return {stage: {"start": start, "seconds": round(stop - start, 1)} for (start, stage), stop in zip(starts, ends)}
+
+
+def run_dvc_timed(command: Sequence[str], record: Path) -> int:
+    """Run ``command`` (a ``dvc repro``), passing its output through line by line, and merge the
+    wall time of each stage it ran into the JSON ``record`` (:data:`STAGE_TIMES`, atomically);
+    the command's exit code."""
+    from datetime import datetime, timezone
+
+    from dipe.io import atomic_write_json
+
+    lines = []
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          bufsize=1) as proc:
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            lines.append((time.time(), line))
+            sys.stdout.write(line)
+            sys.stdout.flush()
+    times = stage_times(lines, time.time())
+    if times:
+        entries = {}
+        if record.is_file():
+            try:
+                entries = json.loads(record.read_text())
+            except json.JSONDecodeError:
+                entries = {}
+        for stage, entry in times.items():
+            started = datetime.fromtimestamp(entry["start"], timezone.utc).isoformat(timespec="seconds")
+            entries[stage] = {"started": started, "seconds": entry["seconds"]}
+        atomic_write_json(record, entries)
+    return proc.returncode
+
+
 def main(args: argparse.Namespace) -> int:
+    name = "study" if args.study else "default"
+    started, clock, phases = time.time(), time.perf_counter(), {}
+    code = _reproduce(args, PIPELINES[name], phases)
+    record_repro(REPRO_RECORD, name, started, time.perf_counter() - clock, phases, code)
+    return code
+
+
+def _timed(phases: dict[str, float], phase: str, step: Callable[[], Any]) -> Any:
+    start = time.perf_counter()
+    try:
+        return step()
+    finally:
+        phases[phase] = time.perf_counter() - start
+
+
+def _reproduce(args: argparse.Namespace, pipeline: Pipeline, phases: dict[str, float]) -> int:
     import torch
 
     from dipe.config import load_config
 
     options = [a for a in args.dvc_options if a != "--"]
-    pipeline = PIPELINES["study" if args.study else "default"]
     cfg = load_config("dipe")  # params.yaml's profile: the one dvc repro runs
     cores = usable_cores()
     jobs = args.jobs or default_jobs(len(cores), cfg.train.cpu_threads, torch.cuda.is_available())
@@ -347,7 +435,7 @@ def main(args: argparse.Namespace) -> int:
         return 2
 
     print("repro: the trainings' inputs (dvc repro pretrain)", flush=True)
-    if subprocess.run(_dvc("repro", *options, "pretrain")).returncode:
+    if _timed(phases, "inputs", lambda: run_dvc_timed(_dvc("repro", *options, "pretrain"), STAGE_TIMES)):
         return 1
     listed = subprocess.run(_dvc("stage", "list", "--name-only", pipeline.file), capture_output=True, text=True)
     if listed.returncode:
@@ -372,13 +460,15 @@ def main(args: argparse.Namespace) -> int:
     print(f"repro: {len(stages)} of {len(all_lane_stages)} training and evaluation stages stale "
           + ("(--force)" if forced else f"(dvc status, {time.perf_counter() - start:.1f} s)"), flush=True)
     if stages:
-        lanes = _run_stale_lanes(stages, stage_needs(stages, upstream), jobs, shares, options)
+        lanes = _timed(phases, "lanes", lambda: _run_stale_lanes(stages, stage_needs(stages, upstream), jobs,
+                                                                 shares, options))
         if lanes.failed:
             for stage, log in lanes.failed.items():
                 print(f"error: {stage} failed; the end of {log}:\n{_tail(log)}", file=sys.stderr)
             return 1
     print(f"repro: the rest (dvc repro {pipeline.file})", flush=True)
-    return 1 if subprocess.run(_dvc("repro", *options, pipeline.file)).returncode else 0
+    rest = _timed(phases, "rest", lambda: run_dvc_timed(_dvc("repro", *options, pipeline.file), STAGE_TIMES))
+    return 1 if rest else 0
 
 
 def _run_stale_lanes(stages: Sequence[str], needs: Mapping[str, Collection[str]], jobs: int,

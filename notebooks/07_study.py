@@ -32,6 +32,7 @@ import matplotlib
 matplotlib.use("Agg")
 from dipe.config import find_repo_root, load_params, study_runs
 from dipe.report import study as report
+from dipe.report.claims import build_scorecard, load_evidence, write_scorecard
 from dipe.report.figures import save_figure
 from dipe.report.notebook import show_image, show_markdown
 
@@ -89,8 +90,24 @@ for region in ("dissimilar", "dynamic", "background", "all"):
                 else f", 95 % interval [{entry['low']:+.3f}, {entry['high']:+.3f}]")
     print(f"{region}: DiPE − ablation abs rel {entry['mean']:+.3f} over {entry['n']} seeds{interval}; "
           f"DiPE better in {entry['better']} of {entry['n']}: {report.verdict(entry)}")
-oracle = {r["variant"]: r for r in rows}
-for variant in plan.single:
-    mean = oracle[variant]["dissimilar/abs_rel"][0]
-    if mean is not None:
-        print(f"{labels[variant]}: dissimilar abs rel {mean:.3f}")
+means = {row["variant"]: row for row in rows}
+for region in ("dissimilar", "dynamic", "background"):
+    ranked = sorted((row[f"{region}/abs_rel"][0], variant) for variant, row in means.items()
+                    if row[f"{region}/abs_rel"][0] is not None)
+    if ranked:
+        print(f"{region} abs rel, best first: " + "; ".join(f"{labels[v]} {mean:.3f}" for mean, v in ranked))
+
+# %% [markdown]
+# ## The claims this study tests
+#
+# The claims scorecard's rules (`dipe.report.claims`, as for the default run's
+# `results/tables/claims.md`) on the study's runs: every claim the study's rows can test, DiPE
+# against its ablation paired over the study's seeds. The others need rows or measurements the
+# study does not have (the truth, the benchmarks, stereo, odometry, Cityscapes) and keep the
+# default run's verdict.
+
+# %%
+seeds = {variant: [(int(run.rsplit("_seed", 1)[1]), run) for run in runs] for variant, runs in plan.groups().items()}
+tested = [claim for claim in build_scorecard(load_evidence(source, "study", seeds)) if claim.verdict != "not testable"]
+write_scorecard(tested, target / "tables", "study")
+show_markdown("\n".join(f"- {c.claim} ({c.source}): **{c.verdict}** — {c.ours}" for c in tested))

@@ -132,6 +132,44 @@ def test_pipeline_reads_stage_times_from_the_executed_notebooks(tmp_path):
     assert result["evaluations"] == 2 and result["evaluation_seconds"] == pytest.approx(42.5)
 
 
+def test_pipeline_times_scrubbed_notebooks_from_the_repro_records(tmp_path, monkeypatch):
+    from dipe import repro
+
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n  tables:\n    cmd: papermill notebooks/02_b.ipynb results/notebooks/02_b.ipynb\n"
+        "  figures:\n    cmd: papermill notebooks/03_c.ipynb results/notebooks/03_c.ipynb\n")
+    executed = tmp_path / "results/notebooks/02_b.ipynb"  # scrubbed: papermill's times are gone
+    executed.parent.mkdir(parents=True)
+    executed.write_text(json.dumps({"cells": [], "metadata": {"papermill": {"exception": None}}}))
+    # `dvc repro` as python -m dipe repro runs it: its output passed through, each stage timed
+    clock = iter([100.0, 100.5, 130.0])  # the two lines arrive, then the command ends
+    monkeypatch.setattr(repro.time, "time", lambda: next(clock))
+    script = "print(\"Running stage 'tables':\"); print('> papermill ...')"
+    assert repro.run_dvc_timed([sys.executable, "-c", script], tmp_path / repro.STAGE_TIMES) == 0
+    repro.record_repro(tmp_path / repro.REPRO_RECORD, "default", 0.0, 3600.04,
+                       {"inputs": 300.0, "lanes": 3000.0, "rest": 290.0}, 0)
+    result = pipeline.collect(tmp_path, tmp_path / "runs" / "mini")
+    # 'tables' ran from its line (100.0) to the end (130.0); 'figures' has no times anywhere
+    assert [(s["stage"], s["duration"]) for s in result["stages"]] == [("tables", 30.0), ("figures", None)]
+    assert result["stages"][0]["start_time"] == "1970-01-01T00:01:40+00:00"
+    assert result["span_seconds"] == pytest.approx(30.0)
+    assert result["repro"] == {"default": {"started": "1970-01-01T00:00:00+00:00", "seconds": 3600.0,
+                                           "phases": {"inputs": 300.0, "lanes": 3000.0, "rest": 290.0},
+                                           "returncode": 0}}
+    text = pipeline.report({"profile": "mini", "runs": "runs/mini", **result})
+    assert "(default pipeline, started 1970-01-01T00:00:00+00:00): 3600 s (60.0 min; inputs 300 s" in text
+
+
+def test_stage_times_run_from_one_running_line_to_the_next():
+    lines = [(10.0, "Running stage 'data_prep':\n"), (11.0, "> papermill ...\n"),
+             (40.0, "Stage 'pretrain' didn't change, skipping\n"), (41.0, "Running stage 'claims':\n")]
+    from dipe.repro import stage_times
+
+    assert stage_times(lines, 50.0) == {"data_prep": {"start": 10.0, "seconds": 31.0},
+                                        "claims": {"start": 41.0, "seconds": 9.0}}
+    assert stage_times([], 1.0) == {}
+
+
 def test_pipeline_names_a_notebook_without_papermill_metadata(tmp_path):
     bad = tmp_path / "x.ipynb"
     bad.write_text(json.dumps({"cells": [], "metadata": {}}))
