@@ -27,6 +27,7 @@ EXAMPLES = """examples:
   python -m dipe predict --checkpoint runs/mini/dipe photo.jpg --out depth/
   python -m dipe claims                               the claims scorecard from results/
   python -m dipe report readme                        rewrite README.md's generated blocks
+  python -m dipe dag                                  the pipeline's stages and what each needs
 
 python -m dipe COMMAND --help describes a command's options."""
 FALLBACK_PROFILES = ("smoke", "mini", "paper")
@@ -45,6 +46,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("dipe.export.cli", "export a trained model as TorchScript or ONNX"),
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
     "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
+    "dag": ("dipe.dag", "the pipeline's graph in 80 columns, its stages grouped by family"),
 }
 
 
