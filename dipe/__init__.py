@@ -21,8 +21,8 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
 - ``dipe.truth`` (the paper's mechanism measured on the synthetic world's truth): ``geometry``,
   ``photometric``, ``masks``, ``data``, ``evaluate``, ``metrics``.
 - ``dipe.train``: anything above but ``truth``. ``dipe.report``: ``config``, ``io``, ``evaluate``.
-- ``dipe.repro`` (``dvc repro`` with the training stages side by side): only the three above; it
-  runs the stages as processes.
+- ``dipe.repro`` (``dvc repro`` with the training stages side by side) and ``dipe.dag`` (the
+  pipeline's graph): only the three above; they run DVC as a process.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` (or
   ``*_cli``) module may import ``dipe.cli`` for the shared options.
 

@@ -23,6 +23,7 @@ ALLOWED = {
     "export": {"data", "nets", "geometry", "predict"},
     "pretrain": {"data", "nets", "geometry", "optim"},
     "repro": set(),
+    "dag": set(),
     "truth": {"geometry", "photometric", "masks", "data", "evaluate", "metrics"},
 }
 # parts that may not import even BASE: the rule's foundations, the pure metric functions and the

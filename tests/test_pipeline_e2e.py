@@ -121,6 +121,13 @@ def smoke_repo(tmp_path_factory) -> Path:
     assert "eval_eigen@dipe" in lanes and "train@dipe" in lanes
     training = lanes["train@dipe"]
     assert lanes["eval_eigen@dipe"]["start"] >= training["start"] + training["seconds"] - 0.01  # after it
+    # the whole run's and each non-lane stage's wall time, for python -m benchmarks pipeline
+    record = json.loads((root / "runs" / "repro-logs" / "repro.json").read_text())["default"]
+    assert record["returncode"] == 0 and set(record["phases"]) == {"inputs", "lanes", "rest"}
+    assert record["seconds"] >= sum(record["phases"].values()) - 0.5
+    stages = json.loads((root / "runs" / "repro-logs" / "stages.json").read_text())
+    assert {"data_prep", "pretrain", "claims", "train_baselines"} <= set(stages)
+    assert all(entry["seconds"] >= 0 for entry in stages.values())
     return root
 
 
