@@ -382,7 +382,7 @@ def run_dvc_timed(command: Sequence[str], record: Path) -> int:
 
     lines = []
     with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          bufsize=1) as proc:
+                          errors="replace", bufsize=1) as proc:
         assert proc.stdout is not None
         for line in proc.stdout:
             lines.append((time.time(), line))
