@@ -9,7 +9,10 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import cv2
@@ -37,11 +40,23 @@ TINY = SyntheticConfig(
 )
 DATA = DataConfig(root="unused")
 # The TINY world's content digest (``content_digest``: every file's path and bytes), as the generator
-# wrote it when this line was last set. A change meant to leave the world alone (a refactor) must
-# keep it. A change meant to change the world (geometry, textures, formats, draws): check the new
-# world (e.g. ``python -m dipe synth --profile smoke --out DIR --contact-sheet sheet.png``), then
-# set this to the digest the failing test prints, saying in the commit why the world changed.
-TINY_CONTENT_SHA256 = "6fac03d7b2170beebeec1e5a75ccae41de5414ab2aa13fc85403e4e2fc7eabc9"
+# wrote it when this line was last set, with OpenCV's and numpy's kernels held to the x86-64
+# baseline (:data:`BASELINE_KERNELS`): they pick their float kernels by the CPU's vector
+# instructions, and the sensor model's blur then rounds a few pixels one grey level apart under
+# AVX-512, AVX2 or SSE (docs/contracts.md), so the world the pipeline writes with the fastest
+# kernels is the same only on the same CPU type; the baseline kernels are the same instructions
+# on every x86-64 CPU. A change meant to leave the world alone (a refactor) must keep the digest. A
+# change meant to change the world (geometry, textures, formats, draws): check the new world (e.g.
+# ``python -m dipe synth --profile smoke --out DIR --contact-sheet sheet.png``), then set this to
+# the digest the failing test prints, saying in the commit why the world changed.
+TINY_CONTENT_SHA256 = "1f118cecc77e69abac2036b2c1a9651af539425d80b36318d24b49b485867fda"
+BASELINE_KERNELS = {
+    # every feature OpenCV dispatches to beyond its baseline (SSE3); those this CPU lacks are
+    # reported on stderr and skipped
+    "OPENCV_CPU_DISABLE": "SSE4.1,SSE4.2,POPCNT,AVX,FP16,AVX2,FMA3,AVX_VNNI,AVX512F,AVX512-COMMON,"
+                          "AVX512-SKX,AVX512-CLX,AVX512-CNL,AVX512-ICL",
+    "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL AVX512_SPR",  # numpy beyond x86-64-v2
+}
 
 
 def _digest(root: Path) -> dict[str, str]:
@@ -81,10 +96,20 @@ def test_same_seed_same_bytes_and_skip(world, tmp_path):
     assert settings_hash(other, DATA) != settings_hash(TINY, DATA)
 
 
-def test_the_world_is_the_pinned_world_byte_for_byte(world):
+def test_the_world_is_the_pinned_world_byte_for_byte(world, tmp_path):
     digest = content_digest(world)
     assert json.loads((world / "synthetic_manifest.json").read_text())["content_sha256"] == digest
-    assert digest == TINY_CONTENT_SHA256, f"the TINY world changed: its digest is now {digest}"
+    # the same world with the baseline kernels, in a process of its own (the kernels are chosen
+    # when OpenCV and numpy are imported)
+    root = tmp_path / "baseline"
+    script = ("import importlib.util, sys; spec = importlib.util.spec_from_file_location('t', sys.argv[1]); "
+              "t = importlib.util.module_from_spec(spec); spec.loader.exec_module(t); "
+              "from dipe.synthetic import generate; generate(t.TINY, t.DATA, sys.argv[2], workers=1, progress=False)")
+    proc = subprocess.run([sys.executable, "-c", script, __file__, str(root)], capture_output=True, text=True,
+                          env={**os.environ, **BASELINE_KERNELS}, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    baseline = content_digest(root)
+    assert baseline == TINY_CONTENT_SHA256, f"the TINY world changed: its digest is now {baseline}"
 
 
 def test_refuses_to_overwrite_a_folder_it_did_not_write(tmp_path):
