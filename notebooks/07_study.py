@@ -30,11 +30,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-from dipe.config import find_repo_root, load_params, study_runs
+from dipe.config import find_repo_root, load_config, load_params, study_runs
+from dipe.io import atomic_write_text
 from dipe.report import study as report
 from dipe.report.claims import build_scorecard, load_evidence, write_scorecard
 from dipe.report.figures import save_figure
 from dipe.report.notebook import show_image, show_markdown
+from dipe.report.runs import check_run, rule_text
 
 root = find_repo_root()
 plan = study_runs(load_params(root / "params.yaml"))
@@ -49,33 +51,69 @@ if missing:
           + " (`./run.sh repro --study` trains them, resuming where a run stopped)")
 
 # %% [markdown]
+# ## Which runs learned
+#
+# The tables' training check (`dipe.report.runs`): a run failed when its validation abs rel at the
+# end is not at least a tenth below its value before training. A failed run is not a measurement of
+# its method's depth, so the tables below leave out the failed runs and, in the paired differences,
+# their seed's pair; the failures are a result of their own, and the paired differences over every
+# seed follow for comparison. (The check reads each run's `done.json`, written with the
+# checkpoints the evaluations depend on.)
+
+# %%
+checks = {run: check_run(run, load_config(run, "study", params_path=root / "params.yaml").run_dir) for run in done}
+failed = [run for run, check in checks.items() if check.failed]
+learned_seeds = [seed for seed in plan.seeds
+                 if not {report.run_name(v, seed) for v in (plan.ablation, plan.method)} & set(failed)]
+print(f"{sum(c.status == 'learned' for c in checks.values())} of {len(checks)} runs learned ({rule_text()})")
+for run in failed:
+    print(f"failed: {run}, validation abs rel {checks[run].initial:.3f} before training, {checks[run].final:.3f} at the end")
+for variant, runs in plan.groups().items():
+    bad = [r for r in runs if r in failed]
+    if bad:
+        print(f"{variant}: {len(bad)} of {len(runs)} runs failed")
+
+# %% [markdown]
 # ## Table IV of the study
 #
 # abs rel per region (`all`: the Eigen protocol's pixels; the others: Table IV's motion patterns)
 # and the bias, the median of log(predicted / true depth) after the background's scale (+ = too
-# far), mean ± standard deviation over each row's seeds.
+# far), mean ± standard deviation over each row's runs that learned.
 
 # %%
 labels = {}
 for variant, runs in plan.groups().items():
     entry = next((evaluations[r] for r in runs if evaluations[r]["eigen"]), None)
     labels[variant] = (entry["eigen"]["label"] if entry else variant)
-rows = report.study_rows(evaluations, plan.groups())
-show_markdown(report.rows_markdown(rows))
+learned_groups = {variant: [r for r in runs if r not in failed] for variant, runs in plan.groups().items()}
+rows = report.study_rows(evaluations, learned_groups)
+show_markdown(report.rows_markdown(rows)
+              + ("\nLeft out, failed to train: " + ", ".join(f"`{r}`" for r in failed) + ".\n" if failed else ""))
 
 # %% [markdown]
 # ## The paired differences
 #
 # Per region: DiPE − DiPE w/o outlier masking per seed, their mean, the 95 % Student-t interval over
-# the seeds, and in how many seeds DiPE is better. For the bias the difference is of the absolute
-# values (negative: DiPE errs less in either direction).
+# the seeds, and in how many seeds DiPE is better; over the seeds whose two runs both learned.
+# For the bias the difference is of the absolute values (negative: DiPE errs less in either
+# direction).
 
 # %%
-paired = report.paired_differences(evaluations, plan.method, plan.ablation, plan.seeds)
-show_markdown(report.paired_markdown(paired, labels[plan.method], labels[plan.ablation]))
+paired = report.paired_differences(evaluations, plan.method, plan.ablation, learned_seeds)
+show_markdown(f"Seeds {', '.join(map(str, learned_seeds))}:\n\n"
+              + report.paired_markdown(paired, labels[plan.method], labels[plan.ablation]))
 written = report.write_study(target, rows, paired, labels[plan.method], labels[plan.ablation])
 figure = report.paired_figure(paired, labels[plan.method], labels[plan.ablation])
 show_image(save_figure(figure, target / "figures" / "study_paired.png"))
+
+# %% [markdown]
+# The same over every seed, the failed runs included (`study_paired_all_seeds.md`):
+
+# %%
+paired_all = report.paired_differences(evaluations, plan.method, plan.ablation, plan.seeds)
+all_seeds = report.paired_markdown(paired_all, labels[plan.method], labels[plan.ablation])
+atomic_write_text(target / "tables" / "study_paired_all_seeds.md", all_seeds)
+show_markdown(all_seeds)
 
 # %% [markdown]
 # ## What the numbers show
@@ -101,13 +139,16 @@ for region in ("dissimilar", "dynamic", "background"):
 # ## The claims this study tests
 #
 # The claims scorecard's rules (`dipe.report.claims`, as for the default run's
-# `results/tables/claims.md`) on the study's runs: every claim the study's rows can test, DiPE
-# against its ablation paired over the study's seeds. The others need rows or measurements the
-# study does not have (the truth, the benchmarks, stereo, odometry, Cityscapes) and keep the
-# default run's verdict.
+# `results/tables/claims.md`) on the study's runs that learned: every claim the study's rows can
+# test, DiPE against its ablation paired over the seeds above. The others need rows or
+# measurements the study does not have (the truth, the benchmarks, stereo, odometry, Cityscapes)
+# and keep the default run's verdict.
 
 # %%
-seeds = {variant: [(int(run.rsplit("_seed", 1)[1]), run) for run in runs] for variant, runs in plan.groups().items()}
+seeds = {variant: [(seed, report.run_name(variant, seed)) for seed in learned_seeds]
+         for variant in (plan.ablation, plan.method)}
+seeds.update({variant: [(0, report.run_name(variant, 0))] for variant in plan.single
+              if report.run_name(variant, 0) not in failed})
 tested = [claim for claim in build_scorecard(load_evidence(source, "study", seeds)) if claim.verdict != "not testable"]
 write_scorecard(tested, target / "tables", "study")
 show_markdown("\n".join(f"- {c.claim} ({c.source}): **{c.verdict}** — {c.ours}" for c in tested))

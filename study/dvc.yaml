@@ -122,6 +122,8 @@ stages:
       - dipe/report
       - results/study/metrics/eigen
       - results/study/metrics/regions
+      # the training check also reads runs/study/<run>/done.json, written by each training with the
+      # checkpoints the evaluations above depend on (so a change to it reruns this stage through them)
     params:
       - study
     outs:  # paired.json, the compact figures, is no DVC metric: until the study has run it is
