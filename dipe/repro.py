@@ -342,6 +342,16 @@ def _tail(path: Path, lines: int = 15) -> str:
         return "(no log)"
 
 
+def _read_record(path: Path) -> dict[str, Any]:
+    """A JSON record of ``runs/repro-logs`` to merge into: {} where it is missing or unreadable
+    (a record that an interrupted write left behind is rewritten, not fatal)."""
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return {}
+    return record if isinstance(record, dict) else {}
+
+
 def record_repro(path: Path, pipeline: str, started: float, seconds: float, phases: Mapping[str, float],
                  code: int) -> None:
     """Write ``pipeline``'s entry of the repro record at ``path`` (:data:`REPRO_RECORD`): its
@@ -351,12 +361,7 @@ def record_repro(path: Path, pipeline: str, started: float, seconds: float, phas
 
     from dipe.io import atomic_write_json
 
-    record: dict[str, Any] = {}
-    if path.is_file():
-        try:
-            record = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            record = {}
+    record = _read_record(path)
     record[pipeline] = {"started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
                         "seconds": round(seconds, 1),
                         "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
@@ -390,12 +395,7 @@ def run_dvc_timed(command: Sequence[str], record: Path) -> int:
             sys.stdout.flush()
     times = stage_times(lines, time.time())
     if times:
-        entries = {}
-        if record.is_file():
-            try:
-                entries = json.loads(record.read_text())
-            except json.JSONDecodeError:
-                entries = {}
+        entries = _read_record(record)
         for stage, entry in times.items():
             started = datetime.fromtimestamp(entry["start"], timezone.utc).isoformat(timespec="seconds")
             entries[stage] = {"started": started, "seconds": entry["seconds"]}
