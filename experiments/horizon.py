@@ -76,7 +76,8 @@ def train(row: str) -> int:
 
 
 def report(out: Path, figure: Path) -> dict:
-    summary = {"overrides": list(OVERRIDES), "bias_limit": BIAS_LIMIT,
+    overrides = [o.replace(str(RUNS), RUNS.relative_to(REPO).as_posix()) for o in OVERRIDES]  # no checkout path
+    summary = {"overrides": overrides, "bias_limit": BIAS_LIMIT,
                "dynamic_abs_rel_limit": DYNAMIC_ABS_REL_LIMIT, "rows": {}}
     curves_by_row = {}
     for row in ROWS:
