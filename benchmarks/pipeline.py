@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import json
 import re
-from datetime import datetime
+from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -83,8 +83,6 @@ def notebook_timing(root: Path, stage: str, notebook: str, timed: Mapping[str, A
     """The times of ``stage``, which writes ``notebook`` (relative to ``root``): papermill's, where
     the executed notebook still has them, else those ``python -m dipe repro`` took of the stage
     (``timed``: :data:`STAGE_TIMES`); ``duration`` None where neither has them."""
-    from datetime import timedelta
-
     path = root / notebook
     timing = papermill_timing(path) if path.is_file() else {"duration": None}
     if timing.get("duration") is None and stage in timed:
@@ -120,13 +118,7 @@ def training_span(runs: list[dict[str, Any]]) -> float | None:
 def read_lane_record(record: Path) -> list[dict[str, Any]]:
     """The stages of the last ``python -m dipe repro``'s lanes (``runs/repro-logs/lanes.json``),
     in the order they started; [] where there is no such file (the lanes have not run here)."""
-    if not record.is_file():
-        return []
-    try:
-        data = json.loads(record.read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{record}: not JSON ({err})") from None
-    return [{"stage": stage, **entry} for stage, entry in data.items()]
+    return [{"stage": stage, **entry} for stage, entry in read_record(record).items()]
 
 
 def collect(root: Path, runs: Path) -> dict[str, Any]:
