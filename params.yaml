@@ -176,13 +176,6 @@ variants:
   # the masking ceiling (the study): DiPE whose loss leaves out the truth's moving pixels and
   # the pixels hidden in a source view instead of the outlier band; synthetic world only
   dipe_oracle_mask:     {masks: [principled, auto, min_reprojection, oracle], label: "DiPE, oracle mask"}
-  # seed replicates of the rows Tables III and IV hinge on (pipeline.replicates)
-  dipe_seed1:           {label: DiPE, train: {seed: 1}}
-  dipe_seed2:           {label: DiPE, train: {seed: 2}}
-  baseline2_weighted_seed1: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 1}}
-  baseline2_weighted_seed2: {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m.", train: {seed: 2}}
-  baseline2_seed1:      {multiscale: standard, masks: [principled, auto, min_reprojection], label: Baseline II, train: {seed: 1}}
-  baseline2_seed2:      {multiscale: standard, masks: [principled, auto, min_reprojection], label: Baseline II, train: {seed: 2}}
   # the f-sweep (f = 0.25 is `dipe`; f = 1.0, w_r = 1, is the standard scheme: baseline2_outlier)
   dipe_f0500:           {scale_factor: 0.5, label: "DiPE, f = 0.5"}
   dipe_f0125:           {scale_factor: 0.125, label: "DiPE, f = 0.125"}
@@ -245,30 +238,27 @@ study:
 # the paper's rows to variants). A new ablation: a variant above + its name in a list here.
 pipeline:
   # the variants `dvc repro` trains (train@<variant>); every evaluated one must be here
-  train: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
+  train: [dipe, dorn, monodepth2_s, monodepth2_m,
           baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
-          baseline2, baseline2_seed1, baseline2_seed2, baseline2_fullres, baseline2_fullres_outlier,
-          baseline2_outlier, baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2,
+          baseline2, baseline2_fullres, baseline2_fullres_outlier,
+          baseline2_outlier, baseline2_weighted,
           dipe_f0500, dipe_f0125, benchmark_dipe, benchmark_monodepth2, odom_dipe_2, odom_dipe_3, odom_dipe_5,
           cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   evaluate:
-    eigen: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m,
+    eigen: [dipe, dorn, monodepth2_s, monodepth2_m,
             baseline1, baseline1_outlier, baseline1_weighted, baseline1_dipe,
-            baseline2, baseline2_seed1, baseline2_seed2, baseline2_fullres, baseline2_fullres_outlier,
-            baseline2_outlier, baseline2_weighted, baseline2_weighted_seed1, baseline2_weighted_seed2,
+            baseline2, baseline2_fullres, baseline2_fullres_outlier,
+            baseline2_outlier, baseline2_weighted,
             dipe_f0500, dipe_f0125]
     benchmark: [benchmark_dipe, benchmark_monodepth2]
-    regions: [dipe, dipe_seed1, dipe_seed2, dorn, monodepth2_s, monodepth2_m, baseline2_weighted,
-              baseline2_weighted_seed1, baseline2_weighted_seed2]
+    regions: [dipe, dorn, monodepth2_s, monodepth2_m, baseline2_weighted]
     odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
     cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
   # Seed replicates: variant -> variants that repeat it with another `train: {seed: N}`; the
   # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
   #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
   #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in `train` and in the
-  #   `evaluate` lists that hold dipe. Three seeds each of DiPE, DiPE w/o Ol. m. and Baseline II
-  #   on mini (the hour's budget).
-  replicates:
-    dipe: [dipe_seed1, dipe_seed2]
-    baseline2_weighted: [baseline2_weighted_seed1, baseline2_weighted_seed2]
-    baseline2: [baseline2_seed1, baseline2_seed2]
+  #   `evaluate` lists that hold dipe. The default run trains each row once: the contrast the
+  #   seeds decide, DiPE against DiPE w/o Ol. m., is the study's (five paired seeds at four times
+  #   this length), which also measures the seed noise.
+  replicates: {}

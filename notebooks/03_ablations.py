@@ -104,8 +104,10 @@ for sentence in [
 
 # %% [markdown]
 # ## Validation curves
-# Abs rel on the validation subset during training, for the rows above and the seed replicates
-# (`pipeline.replicates`).
+# Abs rel on the validation subset during training, for the rows above and any seed replicates
+# `pipeline.replicates` lists. The default run trains each row once; the study
+# (`results/notebooks/07_study.ipynb`) trains DiPE and its ablation at five paired seeds and
+# measures the seed noise.
 
 # %%
 show_curves(stage, ["III"])

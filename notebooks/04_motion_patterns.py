@@ -16,7 +16,10 @@
 # learn such objects better (Sec. III-A/B, Table IV). This stage tests it twice: on the world's
 # truth, where no training noise enters (what the objective asks of each motion pattern and what
 # each mask keeps), and on the trained rows (Table IV, with the direction of each region's errors).
-# The verdicts, from the claims scorecard (`results/tables/claims.md`):
+# The default run trains each row once; the study (`results/notebooks/07_study.ipynb`) decides
+# DiPE against its ablation over five paired seeds at four times this length, and the README's
+# scorecard takes its verdicts where it scores a claim. This run's verdicts, from the claims
+# scorecard (`results/tables/claims.md`):
 
 # %% tags=["parameters"]
 profile = "smoke"      # smoke | mini | paper

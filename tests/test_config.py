@@ -42,6 +42,8 @@ def test_a_seed_run_is_its_variant_with_that_seed(params):
     assert str(run.run_dir).endswith("runs/mini/baseline2_weighted_seed7")
     # an explicit variant of that name wins; a seed run of an unknown variant is named
     assert resolve(params, "dipe_seed1", "mini").train.seed == 1
+    explicit = {**params, "variants": {**params["variants"], "dipe_seed1": {"label": "DiPE", "train": {"seed": 5}}}}
+    assert resolve(explicit, "dipe_seed1", "mini").train.seed == 5
     with pytest.raises(ConfigError, match="'dipx_seed2' is not defined .* seed run"):
         resolve(params, "dipx_seed2", "mini")
 

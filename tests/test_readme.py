@@ -100,6 +100,24 @@ def test_claims_block_is_the_scorecard_or_says_when_it_appears(results):
         render_block("nope", results)
 
 
+def test_claims_block_takes_the_studys_verdict_where_the_study_scores_a_claim(results):
+    from dipe.report.claims import Claim, write_scorecard
+
+    default = [Claim("mechanism.x", "Oncoming is nearer", "Sec. III-A", "s*", "0.47", "reproduced", "truth"),
+               Claim("table3.outlier", "DiPE beats its ablation", "Table III", "abs rel",
+                     "0.30, 0.29", "inconclusive", "single runs")]
+    study = [Claim("table3.outlier", "DiPE beats its ablation", "Table III", "abs rel",
+                   "-0.03 [-0.05, -0.01]", "reproduced", "seeds")]
+    write_scorecard(default, results / "tables", "mini")
+    write_scorecard(study, results / "study" / "tables", "study")
+    block = render_block("claims", results).splitlines()
+    assert block[0].startswith("2 reproduced, 0 contradicted, 0 inconclusive, 0 not testable")
+    assert "on 1 of them the study's verdict" in block[0] and "results/study/tables/claims.md" in block[0]
+    rows = [line for line in block if line.startswith("| ") and "claim |" not in line]
+    assert rows == ["| Oncoming is nearer | Sec. III-A | **reproduced** (truth) |",
+                    "| DiPE beats its ablation | Table III | **reproduced** (seeds, the study) |"]
+
+
 def test_update_rewrites_only_the_blocks(results, tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text("intro\n<!-- generated:claims -->\nstale\n<!-- /generated:claims -->\noutro\n")

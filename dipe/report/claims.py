@@ -39,7 +39,7 @@ from dipe.report.results import load_metrics, metric_interval, metric_value
 __all__ = ["VERDICTS", "Claim", "Evidence", "paired_verdict", "interval_verdict",
            "threshold_verdict", "CLAIMS", "build_scorecard", "scorecard_markdown",
            "scorecard_csv", "write_scorecard", "load_evidence", "read_scorecard", "claims_section",
-           "CLAIM_VARIANTS"]
+           "CLAIM_VARIANTS", "merge_scorecards"]
 
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not testable")
 
@@ -460,6 +460,15 @@ def read_scorecard(path: str | Path) -> list[Claim]:
     with open(path, newline="") as handle:
         return [Claim(r["id"], r["claim"], r["source"], r["measurement"], r["ours"], r["verdict"],
                       r["evidence"]) for r in csv.DictReader(handle)]
+
+
+def merge_scorecards(default: Sequence[Claim], study: Sequence[Claim]) -> list[tuple[Claim, bool]]:
+    """The default run's claims in order, each that ``study`` also scored replaced by the study's
+    row: ``[(claim, from_study)]``. The study's claims the default run lacks come last."""
+    by_id = {claim.id: claim for claim in study}
+    merged = [(by_id.get(claim.id, claim), claim.id in by_id) for claim in default]
+    seen = {claim.id for claim in default}
+    return merged + [(claim, True) for claim in study if claim.id not in seen]
 
 
 def claims_section(path: str | Path, prefixes: Sequence[str]) -> str:

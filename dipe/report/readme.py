@@ -6,7 +6,9 @@ render (rerun the command after the pipeline).
 
 Blocks: ``headline`` (:mod:`dipe.report.headline`: DiPE and its main comparisons, ours beside
 the paper's) and ``claims`` (``results/tables/claims.csv``, the scorecard of the paper's claims,
-compact: each claim with its verdict; the figures behind each are in ``claims.md``).
+compact: each claim with its verdict; the figures behind each are in ``claims.md``). Where the
+study (``results/study/tables/claims.csv``) scores a claim, its verdict replaces the default
+run's: it decides the same contrast over more seeds and a longer training.
 """
 
 from __future__ import annotations
@@ -19,9 +21,11 @@ from dipe.io import atomic_write_text
 from dipe.report.headline import headline_markdown, load_headline
 
 __all__ = ["BLOCKS", "block_pattern", "render_block", "render_readme", "update_readme",
-           "CLAIMS_FILE", "CLAIMS_MISSING"]
+           "CLAIMS_FILE", "CLAIMS_MISSING", "STUDY_DIR"]
 
 CLAIMS_FILE = "claims.csv"
+STUDY_DIR = "study"
+"""The study's results, under the results folder (``results/study/tables/claims.csv``)."""
 CLAIMS_MISSING = ("The scorecard of the paper's claims appears here after `./run.sh repro` "
                   "(`results/tables/claims.md`), followed by `./run.sh python -m dipe report readme`.")
 
@@ -36,16 +40,24 @@ def _headline(results_dir: Path) -> str:
 
 
 def _claims(results_dir: Path) -> str:
-    from dipe.report.claims import VERDICTS, read_scorecard
+    from dipe.report.claims import VERDICTS, merge_scorecards, read_scorecard
 
     path = results_dir / "tables" / CLAIMS_FILE
     if not path.is_file():
         return CLAIMS_MISSING + "\n"
-    rows = read_scorecard(path)
-    counts = ", ".join(f"{sum(r.verdict == v for r in rows)} {v}" for v in VERDICTS)
-    lines = [f"{counts} ([the scorecard with our figures](results/tables/claims.md)).", "",
+    study_path = results_dir / STUDY_DIR / "tables" / CLAIMS_FILE
+    study = read_scorecard(study_path) if study_path.is_file() else []
+    rows = merge_scorecards(read_scorecard(path), study)
+    counts = ", ".join(f"{sum(r.verdict == v for r, _ in rows)} {v}" for v in VERDICTS)
+    links = "[the default run's scorecard with our figures](results/tables/claims.md)"
+    if study:
+        links += (f"; on {sum(s for _, s in rows)} of them the study's verdict, which tests DiPE "
+                  "against its ablation over more seeds and a longer training: "
+                  "[its scorecard](results/study/tables/claims.md)")
+    lines = [f"{counts} ({links}).", "",
              "| The paper's claim | Where | Verdict (evidence) |", "|---|---|---|"]
-    lines += [f"| {r.claim} | {r.source} | **{r.verdict}** ({r.evidence}) |" for r in rows]
+    lines += [f"| {r.claim} | {r.source} | **{r.verdict}** ({r.evidence}{', the study' if s else ''}) |"
+              for r, s in rows]
     return "\n".join(lines) + "\n"
 
 

@@ -5,7 +5,9 @@ each cell's ``start_time``, ``end_time``, ``duration``; the kernel's ``execution
 and outputs may print the checkout's absolute path. Two runs of the same code on the same data
 then differ in bytes, and a fresh clone's ``dvc repro`` leaves ``git status`` dirty. ``scrub``
 removes the times and writes the repository root as ``.``; everything else (outputs, the
-parameters papermill injected, each cell's status) is kept. The file is rewritten atomically.
+parameters papermill injected, each cell's status) is kept. Papermill also gives the cell of
+injected parameters a random id on every run; ``scrub`` names it ``injected-parameters`` (the
+cell's tag, unique in a notebook). The file is rewritten atomically.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from dipe.io import atomic_write_bytes
 __all__ = ["scrub_notebook", "scrub_file"]
 
 _TIMES = ("start_time", "end_time", "duration")
+INJECTED = "injected-parameters"
+"""The tag papermill gives the cell of parameters it injected, and the id ``scrub`` gives it."""
 
 
 def _replace_root(value: Any, root: str) -> Any:
@@ -35,13 +39,16 @@ def _replace_root(value: Any, root: str) -> Any:
 
 def scrub_notebook(notebook: dict, root: str | None = None) -> dict:
     """A copy of the notebook (nbformat JSON) without wall-clock times and, where ``root`` is
-    given, with that absolute path written as ``.`` in every text output."""
+    given, with that absolute path written as ``.`` in every text output; the cell of injected
+    parameters gets the fixed id :data:`INJECTED`."""
     nb = json.loads(json.dumps(notebook))
     for key in _TIMES:
         nb.get("metadata", {}).get("papermill", {}).pop(key, None)
     for cell in nb.get("cells", []):
         meta = cell.get("metadata", {})
         meta.pop("execution", None)
+        if INJECTED in meta.get("tags", []) and "id" in cell:
+            cell["id"] = INJECTED
         for key in _TIMES:
             meta.get("papermill", {}).pop(key, None)
         if root and cell.get("outputs"):
