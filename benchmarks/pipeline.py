@@ -158,9 +158,12 @@ def run(settings: Settings) -> dict:
 def report(result: dict) -> str:
     lines = []
     for pipeline, entry in (result.get("repro") or {}).items():
-        phases = ", ".join(f"{k} {v:.0f} s" for k, v in entry.get("phases", {}).items())
-        lines.append(f"last `python -m dipe repro` ({pipeline} pipeline, started {entry['started']}): "
-                     f"{entry['seconds']:.0f} s ({entry['seconds'] / 60:.1f} min; {phases}), exit {entry['returncode']}")
+        for what, run in (("last", entry), ("last that trained:", entry.get("last_with_lanes"))):
+            if run:
+                phases = ", ".join(f"{k} {v:.0f} s" for k, v in run.get("phases", {}).items())
+                lines.append(f"{what} `python -m dipe repro` ({pipeline} pipeline, started {run['started']}): "
+                             f"{run['seconds']:.0f} s ({run['seconds'] / 60:.1f} min; {phases}), "
+                             f"exit {run['returncode']}")
     rows = [[s["stage"], "not run" if s["duration"] is None else f"{s['duration']:.1f}",
              s.get("end_time") or ""] for s in result["stages"]]
     lines += [f"pipeline stages (profile {result['profile']}), from the executed notebooks",

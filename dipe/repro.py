@@ -356,15 +356,23 @@ def record_repro(path: Path, pipeline: str, started: float, seconds: float, phas
                  code: int) -> None:
     """Write ``pipeline``'s entry of the repro record at ``path`` (:data:`REPRO_RECORD`): its
     start (UTC, ISO 8601; ``started`` in seconds since the epoch), wall ``seconds`` in all and per
-    phase, exit code; other pipelines' entries are kept."""
+    phase, exit code; other pipelines' entries are kept. A run whose lanes ran nothing (``phases``
+    without ``lanes``: every training was up to date) keeps, as ``last_with_lanes``, the last run
+    that trained, so a rerun that checks and skips does not hide how long the whole run took."""
     from datetime import datetime, timezone
 
     from dipe.io import atomic_write_json
 
     record = _read_record(path)
-    record[pipeline] = {"started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
-                        "seconds": round(seconds, 1),
-                        "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
+    entry = {"started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
+             "seconds": round(seconds, 1),
+             "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
+    if "lanes" not in entry["phases"]:
+        previous = dict(record.get(pipeline) or {})
+        earlier = previous.pop("last_with_lanes", None) or (previous if "lanes" in previous.get("phases", {}) else None)
+        if earlier:
+            entry["last_with_lanes"] = earlier
+    record[pipeline] = entry
     atomic_write_json(path, record)
 
 

@@ -10,10 +10,15 @@ step at which it has learned the vehicles (|bias| <= 0.10 on similarly and dissi
 ones and dynamic abs rel <= 0.30), or that it has not by the last one, and draws the curves.
 
     python experiments/horizon.py train --row dipe          # one row, resumable (about 40 min of a core)
+    python experiments/horizon.py train --row dipe --seed 1 # another seed (paired with the ablation's)
+    python experiments/horizon.py evaluate --row dipe       # its test metrics (Eigen and per motion pattern)
     python experiments/horizon.py report                    # experiments/results/horizon.json + figures/horizon.png
 
 Run two rows at a time on two cores (``taskset -c 0`` / ``-c 1``). The runs go to
-``runs/horizon/study/<row>_seed0/`` and resume bit for bit after an interruption.
+``runs/horizon/study/<row>_seed<N>/`` and resume bit for bit after an interruption; their test
+metrics to ``experiments/results/horizon/metrics/``. A seed's two rows share initial weights and
+data order (as in the study), so DiPE against its ablation at this length is paired by seed. The
+report's curves and learned steps are seed 0's.
 """
 
 from __future__ import annotations
@@ -36,8 +41,11 @@ DYNAMIC_ABS_REL_LIMIT = 0.30
 CURVES = ("dynamic/abs_rel", "similar/bias", "dissimilar/bias", "background/abs_rel", "abs_rel")
 
 
-def run_folder(row: str) -> Path:
-    return RUNS / "study" / f"{row}_seed0"
+RESULTS = REPO / "experiments" / "results" / "horizon"
+
+
+def run_folder(row: str, seed: int = 0) -> Path:
+    return RUNS / "study" / f"{row}_seed{seed}"
 
 
 def read_curve(path: Path) -> list[tuple[int, float]]:
@@ -69,9 +77,18 @@ def learned_step(curves: Mapping[str, Sequence[tuple[int, float]]], bias_limit: 
     return None
 
 
-def train(row: str) -> int:
-    command = [sys.executable, "-m", "dipe", "train", "--profile", "study", "--variant", f"{row}_seed0",
+def train(row: str, seed: int = 0) -> int:
+    command = [sys.executable, "-m", "dipe", "train", "--profile", "study", "--variant", f"{row}_seed{seed}",
                *[x for o in OVERRIDES for x in ("--set", o)]]
+    return subprocess.run(command, cwd=REPO).returncode
+
+
+def evaluate(row: str, seed: int = 0) -> int:
+    """The run's Eigen and per-motion-pattern test metrics, into :data:`RESULTS`."""
+    command = [sys.executable, "-m", "dipe", "evaluate", "--profile", "study", "--variant", f"{row}_seed{seed}",
+               "--protocol", "eigen", "regions", "--quiet",
+               *[x for o in (*OVERRIDES, f"paths.results={RESULTS.relative_to(REPO).as_posix()}")
+                 for x in ("--set", o)]]
     return subprocess.run(command, cwd=REPO).returncode
 
 
@@ -122,12 +139,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("train", help="train one row to the horizon (resumes)")
     run.add_argument("--row", choices=ROWS, required=True)
+    run.add_argument("--seed", type=int, default=0)
+    ev = sub.add_parser("evaluate", help="a trained row's test metrics")
+    ev.add_argument("--row", choices=ROWS, required=True)
+    ev.add_argument("--seed", type=int, default=0)
     rep = sub.add_parser("report", help="the learned steps and the curves")
     rep.add_argument("--out", type=Path, default=REPO / "experiments" / "results" / "horizon.json")
     rep.add_argument("--figure", type=Path, default=REPO / "experiments" / "figures" / "horizon.png")
     args = parser.parse_args(argv)
     if args.command == "train":
-        return train(args.row)
+        return train(args.row, args.seed)
+    if args.command == "evaluate":
+        return evaluate(args.row, args.seed)
     summary = report(args.out, args.figure)
     for row, entry in summary["rows"].items():
         when = entry["learned_step"]

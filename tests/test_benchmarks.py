@@ -158,6 +158,16 @@ def test_pipeline_times_scrubbed_notebooks_from_the_repro_records(tmp_path, monk
                                            "returncode": 0}}
     text = pipeline.report({"profile": "mini", "runs": "runs/mini", **result})
     assert "(default pipeline, started 1970-01-01T00:00:00+00:00): 3600 s (60.0 min; inputs 300 s" in text
+    # a rerun that trains nothing keeps the last run that did, twice over
+    for start in (4000.0, 5000.0):
+        repro.record_repro(tmp_path / repro.REPRO_RECORD, "default", start, 31.0, {"inputs": 5.0, "rest": 26.0}, 0)
+    entry = pipeline.collect(tmp_path, tmp_path / "runs" / "mini")["repro"]["default"]
+    assert entry["seconds"] == 31.0 and entry["last_with_lanes"]["seconds"] == 3600.0
+    text = pipeline.report({"profile": "mini", "runs": "runs/mini", **pipeline.collect(tmp_path, tmp_path / "runs" / "mini")})
+    assert "last `python -m dipe repro` (default pipeline, started 1970-01-01T01:23:20+00:00): 31 s" in text
+    assert "last that trained: `python -m dipe repro` (default pipeline, started 1970-01-01T00:00:00+00:00): 3600 s" in text
+    repro.record_repro(tmp_path / repro.REPRO_RECORD, "default", 6000.0, 100.0, {"inputs": 5.0, "lanes": 90.0}, 0)
+    assert "last_with_lanes" not in pipeline.collect(tmp_path, tmp_path / "runs" / "mini")["repro"]["default"]
 
 
 def test_stage_times_run_from_one_running_line_to_the_next():
