@@ -145,3 +145,29 @@ def test_load_params_names_the_file(params, tmp_path):
     path.write_text(yaml.safe_dump(_with(params, evaluate={"eigen": ["x"]})))
     with pytest.raises(ConfigError, match=r"params.yaml: pipeline.evaluate.eigen: unknown variant 'x'"):
         load_params(path)
+
+
+def test_every_committed_result_is_an_output_of_a_stage_the_pipelines_have():
+    """dvc.lock and study/dvc.lock record only stages the pipelines still have (DVC leaves a
+    removed stage's entry behind), and every file under results/metrics and results/headline is
+    an output of one: a left-over file of a variant no longer in the pipeline would show in the
+    variants tables as a row "not in params.yaml"."""
+    import subprocess
+    import sys
+
+    outputs = set()
+    for dvc_yaml, lock in (("dvc.yaml", REPO / "dvc.lock"), ("study/dvc.yaml", REPO / "study" / "dvc.lock")):
+        listed = subprocess.run([sys.executable, "-m", "dvc", "stage", "list", "--name-only", dvc_yaml],
+                                cwd=REPO, capture_output=True, text=True, check=True).stdout.split()
+        names = {name.split(":", 1)[-1] for name in listed}
+        stages = yaml.safe_load(lock.read_text()).get("stages") or {}
+        assert sorted(set(stages) - names) == [], f"{lock.name}: entries of stages {dvc_yaml} no longer has"
+        for stage in stages.values():
+            outputs.update(out["path"] for out in stage.get("outs", []))
+    tracked = subprocess.run(["git", "ls-files", "results/metrics", "results/headline",
+                              "results/study/metrics", "results/study/headline"],
+                             cwd=REPO, capture_output=True, text=True, check=True).stdout.split()
+    assert tracked, "no committed results found"
+    orphans = [path for path in tracked
+               if path not in outputs and not any(path.startswith(out.rstrip("/") + "/") for out in outputs)]
+    assert orphans == [], f"committed results no stage writes (remove them with git rm): {orphans[:10]}"
