@@ -369,7 +369,8 @@ def record_repro(path: Path, pipeline: str, started: float, seconds: float, phas
              "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
     if "lanes" not in entry["phases"]:
         previous = dict(record.get(pipeline) or {})
-        earlier = previous.pop("last_with_lanes", None) or (previous if "lanes" in previous.get("phases", {}) else None)
+        trained = previous if "lanes" in previous.get("phases", {}) else None
+        earlier = previous.pop("last_with_lanes", None) or trained
         if earlier:
             entry["last_with_lanes"] = earlier
     record[pipeline] = entry
