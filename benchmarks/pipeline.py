@@ -102,7 +102,7 @@ def training_runs(runs: Path) -> list[dict[str, Any]]:
         timing = json.loads(timing_path.read_text()) if timing_path.is_file() else data
         rows.append({"variant": data.get("variant", done.parent.name), "seconds": timing.get("seconds"),
                      "steps": data.get("steps"), "samples_per_second": timing.get("samples_per_second"),
-                     "peak_memory_mb": timing.get("peak_memory_mb"), "path": str(done),
+                     "peak_memory_mb": timing.get("peak_memory_mb"), "path": f"{done.parent.name}/{done.name}",
                      "written": done.stat().st_mtime})
     return rows
 
@@ -151,7 +151,8 @@ def run(settings: Settings) -> dict:
     cfg = mini_config()
     runs = Path(cfg.paths.runs)
     runs = (runs if runs.is_absolute() else REPO / runs) / cfg.profile
-    return {"profile": cfg.profile, "runs": str(runs), **collect(REPO, runs),
+    shown = runs.relative_to(REPO).as_posix() if runs.is_relative_to(REPO) else str(runs)  # no checkout path
+    return {"profile": cfg.profile, "runs": shown, **collect(REPO, runs),
             "note": " ".join(__doc__.split("\n\n")[1].split())}
 
 
