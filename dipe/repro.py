@@ -367,10 +367,9 @@ def record_repro(path: Path, pipeline: str, started: float, seconds: float, phas
     entry = {"started": datetime.fromtimestamp(started, timezone.utc).isoformat(timespec="seconds"),
              "seconds": round(seconds, 1),
              "phases": {k: round(v, 1) for k, v in phases.items()}, "returncode": code}
-    if "lanes" not in entry["phases"]:
-        previous = dict(record.get(pipeline) or {})
-        trained = previous if "lanes" in previous.get("phases", {}) else None
-        earlier = previous.pop("last_with_lanes", None) or trained
+    previous = record.get(pipeline) or {}
+    if "lanes" not in entry["phases"]:  # a run with lanes carries no last_with_lanes of its own
+        earlier = previous if "lanes" in previous.get("phases", {}) else previous.get("last_with_lanes")
         if earlier:
             entry["last_with_lanes"] = earlier
     record[pipeline] = entry

@@ -39,8 +39,6 @@ OVERRIDES = ("train.epochs=16", "train.steps_per_epoch=144", "train.lr_milestone
 BIAS_LIMIT = 0.10
 DYNAMIC_ABS_REL_LIMIT = 0.30
 CURVES = ("dynamic/abs_rel", "similar/bias", "dissimilar/bias", "background/abs_rel", "abs_rel")
-
-
 RESULTS = REPO / "experiments" / "results" / "horizon"
 
 
@@ -77,19 +75,22 @@ def learned_step(curves: Mapping[str, Sequence[tuple[int, float]]], bias_limit: 
     return None
 
 
+def _dipe(command: str, row: str, seed: int, *args: str, overrides: Sequence[str] = OVERRIDES) -> int:
+    """``python -m dipe <command>`` for the run ``<row>_seed<seed>`` at the horizon's length."""
+    return subprocess.run([sys.executable, "-m", "dipe", command, "--profile", "study", "--variant",
+                           f"{row}_seed{seed}", *args, *[x for o in overrides for x in ("--set", o)]],
+                          cwd=REPO).returncode
+
+
 def train(row: str, seed: int = 0) -> int:
-    command = [sys.executable, "-m", "dipe", "train", "--profile", "study", "--variant", f"{row}_seed{seed}",
-               *[x for o in OVERRIDES for x in ("--set", o)]]
-    return subprocess.run(command, cwd=REPO).returncode
+    return _dipe("train", row, seed)
 
 
 def evaluate(row: str, seed: int = 0) -> int:
     """The run's Eigen and per-motion-pattern test metrics, into :data:`RESULTS`."""
-    command = [sys.executable, "-m", "dipe", "evaluate", "--profile", "study", "--variant", f"{row}_seed{seed}",
-               "--protocol", "eigen", "regions", "--quiet",
-               *[x for o in (*OVERRIDES, f"paths.results={RESULTS.relative_to(REPO).as_posix()}")
-                 for x in ("--set", o)]]
-    return subprocess.run(command, cwd=REPO).returncode
+    results = f"paths.results={RESULTS.relative_to(REPO).as_posix()}"
+    return _dipe("evaluate", row, seed, "--protocol", "eigen", "regions", "--quiet",
+                 overrides=(*OVERRIDES, results))
 
 
 def report(out: Path, figure: Path) -> dict:
