@@ -12,13 +12,16 @@ ones and dynamic abs rel <= 0.30), or that it has not by the last one, and draws
     python experiments/horizon.py train --row dipe          # one row, resumable (about 40 min of a core)
     python experiments/horizon.py train --row dipe --seed 1 # another seed (paired with the ablation's)
     python experiments/horizon.py evaluate --row dipe       # its test metrics (Eigen and per motion pattern)
-    python experiments/horizon.py report                    # experiments/results/horizon.json + figures/horizon.png
+    python experiments/horizon.py report                    # experiments/results/horizon.json, horizon/tables/, figures/
 
 Run two rows at a time on two cores (``taskset -c 0`` / ``-c 1``). The runs go to
 ``runs/horizon/study/<row>_seed<N>/`` and resume bit for bit after an interruption; their test
 metrics to ``experiments/results/horizon/metrics/``. A seed's two rows share initial weights and
 data order (as in the study), so DiPE against its ablation at this length is paired by seed. The
-report's curves and learned steps are seed 0's.
+report's curves and learned steps are seed 0's; its tables are the test metrics of every evaluated
+run (``horizon/tables/horizon_table_4.md``: mean ± std over seeds, the study's Table IV) and DiPE −
+DiPE w/o outlier masking per seed with a 95 % interval (``horizon/tables/horizon_paired.md``, beside
+the study's 576-step differences where ``results/study`` has them).
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ BIAS_LIMIT = 0.10
 DYNAMIC_ABS_REL_LIMIT = 0.30
 CURVES = ("dynamic/abs_rel", "similar/bias", "dissimilar/bias", "background/abs_rel", "abs_rel")
 RESULTS = REPO / "experiments" / "results" / "horizon"
+STUDY_PAIRED = REPO / "results" / "study" / "metrics" / "paired.json"
+METHOD, ABLATION = "dipe", "baseline2_weighted"
 
 
 def run_folder(row: str, seed: int = 0) -> Path:
@@ -93,6 +98,72 @@ def evaluate(row: str, seed: int = 0) -> int:
                  overrides=(*OVERRIDES, results))
 
 
+def evaluated_seeds(results: Path, row: str) -> list[int]:
+    """The seeds of ``row`` with both an Eigen and a region evaluation under ``results/metrics``."""
+    seeds = []
+    for path in sorted((results / "metrics" / "eigen").glob(f"{row}_seed*.json")):
+        seed = path.stem[len(row) + len("_seed"):]
+        if seed.isdigit() and (results / "metrics" / "regions" / path.name).is_file():
+            seeds.append(int(seed))
+    return sorted(seeds)
+
+
+def paired_beside_study(paired: Mapping[str, Mapping[str, Mapping]], study: Mapping | None,
+                        steps: int) -> str:
+    """The horizon's paired differences (mean, interval, better in, verdict) beside the study's at
+    576 steps (mean, interval), one line per region and measure."""
+    from dipe.report.study import verdict
+
+    def cell(e: Mapping | None) -> tuple[str, str]:
+        if not e or e.get("mean") is None:
+            return "—", "—"
+        interval = "—" if e.get("low") is None else f"[{e['low']:+.3f}, {e['high']:+.3f}]"
+        return f"{e['mean']:+.3f}", interval
+
+    lines = [f"| Region | Measure | study, 576 steps: mean | its 95 % interval | {steps} steps: mean | "
+             "its 95 % interval | better in | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for region, measures in paired.items():
+        for measure, entry in measures.items():
+            name = "abs rel" if measure == "abs_rel" else "|bias|"
+            before = cell((study or {}).get(region, {}).get(measure))
+            now = cell(entry)
+            lines.append(f"| {region} | {name} | {before[0]} | {before[1]} | {now[0]} | {now[1]} | "
+                         f"{entry['better']} of {entry['n']} | {verdict(entry)} |")
+    return "\n".join(lines) + "\n"
+
+
+def tables(results: Path, steps: int, figures: Path) -> dict:
+    """The evaluated runs' Table IV (mean ± std over seeds), the paired differences of
+    :data:`METHOD` − :data:`ABLATION` over their common seeds (markdown, CSV, a figure), and the
+    summary's ``paired`` entry."""
+    from dipe.io import atomic_write_text
+    from dipe.report.study import (load_study, paired_csv, paired_differences, paired_figure,
+                                   rows_csv, rows_markdown, study_rows)
+
+    groups = {row: [f"{row}_seed{seed}" for seed in evaluated_seeds(results, row)] for row in ROWS}
+    groups = {row: runs for row, runs in groups.items() if runs}
+    evaluations = load_study(results, [run for runs in groups.values() for run in runs])
+    rows = study_rows(evaluations, groups)
+    seeds = sorted(set(evaluated_seeds(results, METHOD)) & set(evaluated_seeds(results, ABLATION)))
+    paired = paired_differences(evaluations, METHOD, ABLATION, seeds)
+    study = json.loads(STUDY_PAIRED.read_text()) if STUDY_PAIRED.is_file() else None
+    folder = results / "tables"
+    atomic_write_text(folder / "horizon_table_4.md", rows_markdown(rows))
+    atomic_write_text(folder / "horizon_table_4.csv", rows_csv(rows))
+    atomic_write_text(folder / "horizon_paired.md", paired_beside_study(paired, study, steps))
+    atomic_write_text(folder / "horizon_paired.csv", paired_csv(paired))
+    if seeds:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        fig = paired_figure(paired, "DiPE", "DiPE w/o Ol. m.")
+        figures.mkdir(parents=True, exist_ok=True)
+        fig.savefig(figures / "horizon_paired.png", dpi=120)
+    return {"seeds": seeds, "runs": {row: len(runs) for row, runs in groups.items()},
+            "paired": {region: {measure: {k: e[k] for k in ("mean", "low", "high", "n", "better")}
+                                for measure, e in measures.items()} for region, measures in paired.items()}}
+
+
 def report(out: Path, figure: Path) -> dict:
     overrides = [o.replace(str(RUNS), RUNS.relative_to(REPO).as_posix()) for o in OVERRIDES]  # no checkout path
     summary = {"overrides": overrides, "bias_limit": BIAS_LIMIT,
@@ -109,7 +180,6 @@ def report(out: Path, figure: Path) -> dict:
                                 "last": {name: value for name, (_, value) in last.items()},
                                 "curves": {name: values for name, values in curves.items()}}
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(summary, indent=1) + "\n")
     if curves_by_row:
         import matplotlib
 
@@ -132,6 +202,9 @@ def report(out: Path, figure: Path) -> dict:
         fig.tight_layout()
         figure.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(figure, dpi=120)
+    steps = max((entry["last_step"] for entry in summary["rows"].values()), default=0)
+    summary["test"] = tables(RESULTS, steps, figure.parent)
+    out.write_text(json.dumps(summary, indent=1) + "\n")
     return summary
 
 
@@ -157,6 +230,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         when = entry["learned_step"]
         print(f"{row}: " + (f"learned the vehicles at step {when}" if when is not None
                             else f"not learned by step {entry['last_step']}"))
+    test = summary["test"]
+    print(f"test metrics of {test['runs']}; {METHOD} − {ABLATION} paired over seeds {test['seeds']}")
+    print((RESULTS / "tables" / "horizon_paired.md").read_text(), end="")
     return 0
 
 
