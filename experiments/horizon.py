@@ -9,7 +9,7 @@ drives, abs rel and the bias (median log ratio, + = too far) against the world's
 step at which it has learned the vehicles (|bias| <= 0.10 on similarly and dissimilarly moving
 ones and dynamic abs rel <= 0.30), or that it has not by the last one, and draws the curves.
 
-    python experiments/horizon.py train --row dipe          # one row, resumable (about 40 min of a core)
+    python experiments/horizon.py train --row dipe          # one row, resumable (40 to 45 min of a core)
     python experiments/horizon.py train --row dipe --seed 1 # another seed (paired with the ablation's)
     python experiments/horizon.py evaluate --row dipe       # its test metrics (Eigen and per motion pattern)
     python experiments/horizon.py report                    # experiments/results/horizon.json, horizon/tables/, figures/
