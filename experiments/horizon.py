@@ -144,7 +144,8 @@ def tables(results: Path, steps: int, figures: Path) -> dict:
     groups = {row: runs for row, runs in groups.items() if runs}
     evaluations = load_study(results, [run for runs in groups.values() for run in runs])
     rows = study_rows(evaluations, groups)
-    seeds = sorted(set(evaluated_seeds(results, METHOD)) & set(evaluated_seeds(results, ABLATION)))
+    seeds_of = {row: {int(run.rsplit("_seed", 1)[1]) for run in runs} for row, runs in groups.items()}
+    seeds = sorted(seeds_of.get(METHOD, set()) & seeds_of.get(ABLATION, set()))
     paired = paired_differences(evaluations, METHOD, ABLATION, seeds)
     study = json.loads(STUDY_PAIRED.read_text()) if STUDY_PAIRED.is_file() else None
     folder = results / "tables"
