@@ -140,6 +140,27 @@ def test_code_fingerprint_covers_the_synthetic_worlds_manifest(params, tmp_path)
     assert len({without, first, code_fingerprint(cfg)}) == 3
 
 
+def test_code_fingerprint_is_the_training_code_the_pipelines_training_stages_depend_on():
+    """One list (``TRAINING_CODE``) decides both when DVC reruns a training stage and when the
+    rerun retrains; the command line, the pipeline's lists and the reports are in neither hash."""
+    import yaml
+
+    from dipe.train.state import TRAINING_CODE, _training_sources
+
+    repo = Path(__file__).resolve().parents[1]
+    expected = {f"dipe/{entry}" for entry in TRAINING_CODE} | {"dipe/config"}
+    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
+    study = yaml.safe_load((repo / "study" / "dvc.yaml").read_text())["stages"]
+    for name, deps in (("train", stages["train"]["do"]["deps"]), ("study_train", study["study_train"]["deps"]),
+                       ("study_train_single", study["study_train_single"]["do"]["deps"])):
+        code = {d for d in deps if d.startswith("dipe/")}
+        assert code == expected, (name, sorted(code ^ expected))
+    sources = {p.relative_to(repo / "dipe").as_posix() for p in _training_sources(repo / "dipe")}
+    assert {"train/loop.py", "objective.py", "nets/depth.py", "evaluate/eigen.py"} <= sources
+    assert not sources & {"cli.py", "dag.py", "repro.py", "config/pipeline.py", "evaluate/run.py",
+                          "report/claims.py", "synthetic/world.py"}
+
+
 def test_profile_selection_default_and_explicit(params):
     assert resolve(params, "dipe").profile == params["profile"]
     assert resolve(params, "dipe", "smoke").data.root == params["profiles"]["smoke"]["data"]["root"]

@@ -25,7 +25,7 @@ from dipe.train.result import stored_config
 
 __all__ = ["capture_rng", "restore_rng", "run_identity", "config_differences", "make_checkpoint",
            "scheduler_state",
-           "code_fingerprint"]
+           "code_fingerprint", "TRAINING_CODE"]
 
 # Settings that do not change what a run computes: a run is not retrained when only these differ.
 _NOT_IDENTITY = {
@@ -84,23 +84,37 @@ def run_identity(cfg: Config | Mapping[str, Any]) -> dict[str, Any]:
     return identity
 
 
-# Parts of the package that cannot change what a training run computes.
-_NOT_TRAINING_CODE = ("report", "predict", "synthetic", "repro.py")
+TRAINING_CODE: tuple[str, ...] = (
+    "train", "optim.py", "nets", "data", "objective.py", "masks.py", "photometric.py", "geometry.py",
+    "metrics.py", "evaluate/eigen.py", "evaluate/regions.py", "evaluate/bias.py", "evaluate/bootstrap.py")
+"""The package's source that decides what a training run computes (paths under ``dipe/``; the
+validation that picks ``best.pt`` follows the evaluator's Eigen and region rules). ``dvc.yaml``'s
+and ``study/dvc.yaml``'s training stages depend on these and on ``dipe/config``, whose result the
+run's configuration identity (:func:`run_identity`) holds (a test keeps them equal). The rest (the
+command line, the pipeline's lists, reports, the world's generator, whose manifest counts instead)
+cannot change a run, so changing it retrains nothing."""
+
+
+def _training_sources(package: Path) -> list[Path]:
+    """The files of :data:`TRAINING_CODE` (``.py``, ``.yaml``, ``.sha256``), sorted."""
+    files = []
+    for entry in TRAINING_CODE:
+        path = package / entry
+        candidates = [path] if path.is_file() else sorted(path.rglob("*"))
+        files += [f for f in candidates if f.is_file() and "__pycache__" not in f.parts
+                  and f.suffix in (".py", ".yaml", ".sha256")]
+    return sorted(files)
 
 
 def code_fingerprint(cfg: Config) -> str:
-    """SHA-256 of what, besides the configuration, decides what a run computes: the package's
-    source (``dipe/**/*.py`` and its data files, less :data:`_NOT_TRAINING_CODE`) and, for a
-    synthetic world, its manifest (which hashes the generator's source and settings). A run folder
-    whose fingerprint differs was trained by other code (``train(..., restart_if_changed=True)``)."""
+    """SHA-256 of what, besides the configuration, decides what a run computes: the source of
+    :data:`TRAINING_CODE` and, for a synthetic world, its manifest (which hashes the generator's
+    source and settings). A run folder whose fingerprint differs was trained by other code
+    (``train(..., restart_if_changed=True)``)."""
     package = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
-    for path in sorted(package.rglob("*")):
-        relative = path.relative_to(package)
-        if (not path.is_file() or relative.parts[0] in _NOT_TRAINING_CODE or "__pycache__" in relative.parts
-                or path.suffix not in (".py", ".yaml", ".sha256")):
-            continue
-        digest.update(str(relative).encode() + b"\0" + path.read_bytes())
+    for path in _training_sources(package):
+        digest.update(str(path.relative_to(package)).encode() + b"\0" + path.read_bytes())
     manifest = cfg.resolve_path(cfg.data.root) / "synthetic_manifest.json"
     if cfg.data.synthetic and manifest.is_file():
         digest.update(b"world\0" + manifest.read_bytes())
