@@ -61,7 +61,7 @@ stages:
     foreach: ${pipeline.train}
     do:
       cmd: python -m dipe train --variant ${item} --restart-if-changed
-      deps:
+      deps: &train_deps
         - data/prepared/${profile}.json
         - runs/${profile}/pretrain
         - dipe/train
@@ -102,6 +102,72 @@ stages:
             cache: false
             persist: true
             x: step
+
+  # Seeds as a dimension (params.yaml pipeline.seeds): each variant of `variants` at each seed of
+  # `seeds`, as the run <variant>_seed<N> (the variant with train.seed N; a seed's runs of two
+  # rows share initial weights and data order), trained like its variant and evaluated under the
+  # two protocols the seeds' tables read (eigen: Tables I and III; regions: Table IV).
+  train_seed:
+    matrix:
+      variant: ${pipeline.seeds.variants}
+      seed: ${pipeline.seeds.seeds}
+    cmd: python -m dipe train --variant ${item.variant}_seed${item.seed} --restart-if-changed
+    deps: *train_deps
+    params:
+      - profile
+      - method
+      - variants.${item.variant}
+      - profiles.${profile}.train
+      - profiles.${profile}.data
+    outs:
+      - runs/${profile}/${item.variant}_seed${item.seed}/checkpoints:
+          cache: false
+          persist: true
+      - runs/${profile}/${item.variant}_seed${item.seed}/snapshots:
+          cache: false
+          persist: true
+      - runs/${profile}/${item.variant}_seed${item.seed}/done.json:
+          cache: false
+          persist: true
+      - runs/${profile}/${item.variant}_seed${item.seed}/dvclive/metrics.json:
+          cache: false
+          persist: true
+    plots:
+      - runs/${profile}/${item.variant}_seed${item.seed}/dvclive/plots/metrics:
+          cache: false
+          persist: true
+          x: step
+
+  eval_seed:
+    matrix:
+      variant: ${pipeline.seeds.variants}
+      seed: ${pipeline.seeds.seeds}
+    cmd: >-
+      python -m dipe evaluate --variant ${item.variant}_seed${item.seed} --protocol eigen regions
+      --quiet
+    deps:
+      - runs/${profile}/${item.variant}_seed${item.seed}/checkpoints
+      - data/prepared/${profile}.json
+      - dipe/evaluate
+      - dipe/metrics.py
+      - dipe/nets
+      - dipe/data
+    params:
+      - profile
+      - method
+      - variants.${item.variant}
+      - profiles.${profile}.train
+      - profiles.${profile}.evaluate
+    outs:
+      - results/metrics/eigen/${item.variant}_seed${item.seed}.json:
+          cache: false
+      - results/metrics/regions/${item.variant}_seed${item.seed}.json:
+          cache: false
+    metrics:
+      - results/headline/eigen/${item.variant}_seed${item.seed}.json:
+          cache: false
+      - results/headline/regions/${item.variant}_seed${item.seed}.json:
+          cache: false
 
   eval_eigen:
     foreach: ${pipeline.evaluate.eigen}

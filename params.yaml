@@ -254,11 +254,12 @@ pipeline:
     regions: [dipe, dorn, monodepth2_s, monodepth2_m, baseline2_weighted]
     odometry: [odom_dipe_2, odom_dipe_3, odom_dipe_5]
     cityscapes: [cs_dipe, cs_monodepth2, cs_baseline2, cs_dipe_no_weighted, cs_dipe_no_outlier]
-  # Seed replicates: variant -> variants that repeat it with another `train: {seed: N}`; the
-  # tables show mean ± std over the base and its replicates next to the base's interval. E.g.
-  #   variants:   dipe_seed1: {label: DiPE, train: {seed: 1}}  (likewise dipe_seed2)
-  #   pipeline.replicates: {dipe: [dipe_seed1, dipe_seed2]}, and both names in `train` and in the
-  #   `evaluate` lists that hold dipe. The default run trains each row once: the contrast the
-  #   seeds decide, DiPE against DiPE w/o Ol. m., is the study's (five paired seeds at four times
-  #   this length), which also measures the seed noise.
-  replicates: {}
+  # Seeds as a dimension: each variant of `variants` also trained at each seed of `seeds`, as the
+  # run <variant>_seed<N> (the variant with train.seed N; stages train_seed@<variant>-<N> and
+  # eval_seed@<variant>-<N>, evaluated under eigen and regions, where the variant must be listed
+  # too); the tables show mean ± std over a variant's seeds beside its row. E.g.
+  #   seeds: {variants: [dipe, baseline2_weighted], seeds: [1, 2]}
+  # The default run trains each row once: the contrast the seeds decide, DiPE against DiPE w/o
+  # Ol. m., is the study's (five paired seeds at four times this length), which also measures
+  # the seed noise.
+  seeds: {variants: [], seeds: [1, 2]}

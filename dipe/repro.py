@@ -116,7 +116,7 @@ class Pipeline:
 
 
 PIPELINES = {
-    "default": Pipeline("dvc.yaml", "train@", "eval_"),
+    "default": Pipeline("dvc.yaml", "train", "eval_"),  # train@<variant>, train_seed@<variant>-<seed>
     "study": Pipeline("study/dvc.yaml", "study/dvc.yaml:study_train", "study/dvc.yaml:study_eval"),
 }
 """``python -m dipe repro`` runs the default pipeline; ``--study`` the study (``study/dvc.yaml``)."""
@@ -128,7 +128,8 @@ def stage_log(stage: str) -> Path:
 
 
 def train_stages(stage_names: Sequence[str], pipeline: Pipeline = PIPELINES["default"]) -> list[str]:
-    """The training stages (``train@<variant>``; the study's ``study_train*``) among ``dvc stage
+    """The training stages (``train@<variant>``, ``train_seed@<variant>-<seed>``; the study's
+    ``study_train*``) among ``dvc stage
     list --name-only``'s lines, in order."""
     return [name.strip() for name in stage_names
             if name.strip().startswith(pipeline.train_prefix) and "@" in name]

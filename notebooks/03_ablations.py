@@ -105,7 +105,7 @@ for sentence in [
 # %% [markdown]
 # ## Validation curves
 # Abs rel on the validation subset during training, for the rows above and any seed replicates
-# `pipeline.replicates` lists. The default run trains each row once; the study
+# `pipeline.seeds` trains. The default run trains each row once; the study
 # (`results/notebooks/07_study.ipynb`) trains DiPE and its ablation at five paired seeds and
 # measures the seed noise.
 

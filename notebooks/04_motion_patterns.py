@@ -112,7 +112,7 @@ variants = show_variants(stage, "regions")
 # %% [markdown]
 # ## What the numbers show
 # DiPE against DiPE without outlier masking and against Monodepth2-M, region by region. The 95 %
-# interval is over test images; where `pipeline.replicates` gives a row more seeds, the sentence
+# interval is over test images; where `pipeline.seeds` gives a row more seeds, the sentence
 # also says whether the difference of the seed means exceeds the seed spread (a difference inside
 # either is not a finding).
 

@@ -39,6 +39,7 @@ FIGURES = ["fig3_error_distribution.png", "fig4_qualitative_eigen.png",
            "fig5_qualitative_moving.png", "fig7_qualitative_cityscapes.png",
            "data_contact_sheet.png", "mechanism_optimum.png", "mechanism_kept.png",
            "fig3_by_pattern.png"]
+SEEDED_VARIANT = "dipe"  # also trained at seed 1, as the run dipe_seed1 (pipeline.seeds)
 NEW_VARIANT = "dipe_f0750"
 # a user's new ablation, trained and evaluated (eigen) by the one pipeline run
 ADDED_VARIANT, ADDED_OVERRIDES = "dipe_u1", {"outlier_upper": 1.0}
@@ -75,8 +76,15 @@ def _dipe_repro(root: Path) -> subprocess.CompletedProcess:
                           cwd=root, env=_env(root), capture_output=True, text=True)
 
 
+def _seed_runs(params: dict) -> list[str]:
+    seeds = params["pipeline"].get("seeds") or {}
+    return [f"{v}_seed{n}" for v in seeds.get("variants") or [] for n in seeds.get("seeds") or []]
+
+
 def _lane_stage_count(params: dict) -> int:
-    return len(params["pipeline"]["train"]) + sum(map(len, params["pipeline"]["evaluate"].values()))
+    # each seed run: its training and its one evaluation stage (eigen and regions)
+    return (len(params["pipeline"]["train"]) + sum(map(len, params["pipeline"]["evaluate"].values()))
+            + 2 * len(_seed_runs(params)))
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +105,7 @@ def smoke_repo(tmp_path_factory) -> Path:
     params["pipeline"]["train"] = [v for v in params["pipeline"]["train"] if v in VARIANTS]
     params["pipeline"]["evaluate"] = {p: [v for v in names if v in VARIANTS]
                                       for p, names in params["pipeline"]["evaluate"].items()}
-    params["pipeline"]["replicates"] = {}
+    params["pipeline"]["seeds"] = {"variants": [SEEDED_VARIANT], "seeds": [1]}  # seeds as a dimension
     # the study pipeline (study/dvc.yaml, not run here) must still name kept variants
     params["study"] = {"paired": ["baseline2", "dipe"], "seeds": [0], "single": ["monodepth2_m"]}
     params["variants"][ADDED_VARIANT] = {**ADDED_OVERRIDES, "label": "DiPE, u = 1"}
@@ -114,7 +122,7 @@ def smoke_repo(tmp_path_factory) -> Path:
     lane_stages = _lane_stage_count(params)
     assert f"repro: {lane_stages} of {lane_stages} training and evaluation stages stale" in run.stdout
     assert "Running stage 'train_baselines'" in run.stdout + run.stderr  # the final `dvc repro`'s
-    assert f"{len(params['pipeline']['train'])} training and " in run.stdout
+    assert f"{len(params['pipeline']['train']) + len(_seed_runs(params))} training and " in run.stdout
     assert f"evaluation stages in {jobs} lane(s)" in run.stdout
     assert (root / "runs" / "repro-logs" / "eval_eigen@dipe.log").is_file()  # an evaluation ran in a lane
     lanes = json.loads((root / "runs" / "repro-logs" / "lanes.json").read_text())
@@ -140,7 +148,8 @@ def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
                      for p in (smoke_repo / "results" / "metrics").rglob("*.json"))
     params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
     expected = sorted([f"{p}/{v}.json" for p, vs in params["pipeline"]["evaluate"].items()
-                       for v in vs] + ["data/smoke.json", "truth/smoke.json"])
+                       for v in vs] + ["data/smoke.json", "truth/smoke.json"]
+                      + [f"{p}/{run}.json" for run in _seed_runs(params) for p in ("eigen", "regions")])
     assert metrics == expected
     headlines = sorted(p.relative_to(smoke_repo / "results" / "headline").as_posix()
                        for p in (smoke_repo / "results" / "headline").rglob("*.json"))
@@ -153,6 +162,21 @@ def test_every_variant_is_trained_and_evaluated_by_its_own_stage(smoke_repo):
     assert truth["mechanism"]["test"]["frames"] > 0 and truth["training"]["snapshots"] is not None
     claims = (smoke_repo / "results" / "tables" / "claims.md").read_text()
     assert "# Claims scorecard (profile `smoke`)" in claims and "**" in claims
+
+
+def test_a_seed_run_is_trained_evaluated_and_counted_in_its_rows_seed_spread(smoke_repo):
+    run = smoke_repo / "runs" / "smoke" / f"{SEEDED_VARIANT}_seed1"
+    assert json.loads((run / "done.json").read_text())["config"]["train"]["seed"] == 1
+    tables = smoke_repo / "results" / "tables"
+    row = next(r for r in csv.DictReader(io.StringIO((tables / "table_3.csv").read_text()))
+               if r["variant"] == SEEDED_VARIANT and r["source"] == "ours")
+    assert row["abs_rel_seeds"] == "2"
+    seeds = [json.loads((smoke_repo / "results" / "metrics" / "eigen" / f"{name}.json").read_text())
+             ["metrics"]["abs_rel"] for name in (SEEDED_VARIANT, f"{SEEDED_VARIANT}_seed1")]
+    assert float(row["abs_rel_seed_mean"]) == pytest.approx(sum(seeds) / 2)
+    variants = {r["variant"]: r for r in csv.DictReader(io.StringIO((tables / "variants_eigen.csv").read_text()))}
+    seeded = variants[f"{SEEDED_VARIANT}_seed1"]
+    assert seeded["role"] == f"seed replicate of `{SEEDED_VARIANT}`" and seeded["overrides"] == "train: {seed: 1}"
 
 
 def test_every_table_has_reproduced_and_reported_values(smoke_repo):

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from dipe.config import (PIPELINE_PROTOCOLS, ConfigError, load_params, pipeline_evaluations,
-                         pipeline_replicates, pipeline_training)
+from dipe.config import (PIPELINE_PROTOCOLS, ConfigError, load_params, pipeline_evaluated_runs,
+                         pipeline_evaluations, pipeline_replicates, pipeline_runs, pipeline_seeds,
+                         pipeline_training)
 from dipe.report.paper import load_paper_numbers
 
 REPO = Path(__file__).resolve().parents[1]
@@ -40,12 +41,29 @@ def test_every_paper_row_we_reproduce_is_evaluated_under_its_tables_protocol(par
         assert not missing, f"table {table.id}: {sorted(missing)} not in pipeline.evaluate.{table.protocol}"
 
 
-def test_every_replicate_is_evaluated_wherever_its_base_is(params):
-    evaluations = pipeline_evaluations(params)
-    for base, reps in pipeline_replicates(params).items():
-        for protocol, names in evaluations.items():
-            if base in names:
-                assert set(reps) <= set(names), (base, protocol)
+def test_seeds_are_a_dimension_generating_the_seed_runs(params):
+    seeded = _with(params, **{**params["pipeline"], "seeds": {"variants": ["dipe", "baseline2_weighted"],
+                                                              "seeds": [1, 2]}})
+    assert pipeline_seeds(seeded) == (["dipe", "baseline2_weighted"], [1, 2])
+    assert pipeline_replicates(seeded) == {"dipe": ["dipe_seed1", "dipe_seed2"],
+                                           "baseline2_weighted": ["baseline2_weighted_seed1",
+                                                                  "baseline2_weighted_seed2"]}
+    runs = pipeline_runs(seeded)
+    assert runs[:3] == ["dipe", "dipe_seed1", "dipe_seed2"] and len(runs) == len(pipeline_training(params)) + 4
+    assert pipeline_evaluated_runs(seeded, "regions")[:3] == ["dipe", "dipe_seed1", "dipe_seed2"]
+    assert "dipe_seed1" not in pipeline_evaluated_runs(seeded, "odometry")
+    assert not any(name.endswith(("_seed1", "_seed2")) for name in params["variants"])  # no copies
+
+
+def test_the_seed_stages_read_pipeline_seeds(dvc_stages):
+    for name in ("train_seed", "eval_seed"):
+        stage = dvc_stages[name]
+        assert stage["matrix"] == {"variant": "${pipeline.seeds.variants}", "seed": "${pipeline.seeds.seeds}"}
+        assert "--variant ${item.variant}_seed${item.seed}" in stage["cmd"]
+        assert "variants.${item.variant}" in stage["params"]
+    assert dvc_stages["train_seed"]["deps"] == dvc_stages["train"]["do"]["deps"]
+    outs = [next(iter(o)) for o in dvc_stages["eval_seed"]["outs"]]
+    assert outs == [f"results/metrics/{p}/${{item.variant}}_seed${{item.seed}}.json" for p in ("eigen", "regions")]
 
 
 def test_one_eval_stage_per_protocol_reading_its_list(dvc_stages):
@@ -127,16 +145,21 @@ def _with(params, **pipeline):
     ({"evaluate": {"eigen": "dipe"}}, "pipeline.evaluate.eigen: expected a list"),
     ({"evaluate": {"eigen": ["dipe", "dipe"]}}, "listed twice: dipe"),
     ({"evalute": {}}, "unknown key 'evalute' in pipeline"),
-    ({"replicates": {"dipe": ["nope"]}}, "pipeline.replicates.dipe: unknown variant 'nope'"),
+    ({"seeds": {"variants": ["nope"], "seeds": [1]}}, "pipeline.seeds.variants: unknown variant 'nope'"),
+    ({"seeds": {"variants": ["dipe"], "seeds": [0]}}, "pipeline.seeds.seeds: expected a list of distinct integers >= 1"),
+    ({"seeds": {"variants": ["dipe"], "seeds": [1, 1]}}, "pipeline.seeds.seeds: expected a list of distinct"),
+    ({"seeds": {"variant": ["dipe"]}}, "unknown key 'variant' in pipeline.seeds; did you mean 'variants'"),
+    ({"evaluate": {"eigen": ["baseline2"]}, "seeds": {"variants": ["baseline2"], "seeds": [1]}},
+     "baseline2 not in pipeline.evaluate.regions"),
+    ({"replicates": {"dipe": ["dipe_seed1"]}}, "unknown key 'replicates' in pipeline"),
     ({"train": ["dipee"]}, "pipeline.train: unknown variant 'dipee'"),
     ({"train": ["baseline1"], "evaluate": {"eigen": ["dipe"]}},
      "pipeline.train: evaluated but not trained by the pipeline: dipe"),
-    ({"replicates": {"dipe": ["baseline2"], "baseline2": ["baseline1"]}}, "already a base"),
 ])
 def test_bad_pipeline_entries_name_key_and_value(params, pipeline, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
         pipeline_evaluations(_with(params, **pipeline))
-        pipeline_replicates(_with(params, **pipeline))
+        pipeline_seeds(_with(params, **pipeline))
         pipeline_training(_with(params, **pipeline))
 
 

@@ -20,9 +20,9 @@
     what ``dvc repro`` runs: ``train`` lists the variants it trains (``dvc.yaml``'s
     ``train@<variant>`` stages; checked by :func:`pipeline_training`); ``evaluate`` maps each evaluation
     protocol to the variants evaluated under it (read by ``dvc.yaml``'s ``eval_<protocol>``
-    stages; checked by :func:`pipeline_evaluations`); ``replicates`` maps a variant to the
-    variants that repeat it with other seeds (the tables show mean ± std over them; checked by
-    :func:`pipeline_replicates`).
+    stages; checked by :func:`pipeline_evaluations`); ``seeds`` trains some of them at more seeds,
+    each as the run ``<variant>_seed<N>`` (``train_seed`` / ``eval_seed`` stages; the tables show
+    mean ± std over them; checked by :func:`pipeline_seeds`).
 
 Resolution: ``profiles[profile]`` (over its ``base``) ← ``method`` ← ``variants[variant]`` (its
 ``train``, then its ``train_by_profile[profile]``) ← command-line overrides (``key.sub=value``).
@@ -43,8 +43,9 @@ from __future__ import annotations
 from dipe.config.coerce import bounds, setting, to_dict
 from dipe.config.errors import ConfigError
 from dipe.config.masks import MASK_NAMES, check_masks, check_masks_for_data
-from dipe.config.pipeline import (PIPELINE_PROTOCOLS, list_variants, pipeline_evaluations,
-                                  pipeline_replicates, pipeline_training)
+from dipe.config.pipeline import (PIPELINE_PROTOCOLS, list_variants, pipeline_evaluated_runs,
+                                  pipeline_evaluations, pipeline_replicates, pipeline_runs,
+                                  pipeline_seeds, pipeline_training)
 from dipe.config.resolve import (find_repo_root, load_config, load_params, parse_override,
                                  profile_sections, resolve, validate_all, variant_train_by_profile)
 from dipe.config.seeds import is_run, seed_run
@@ -88,7 +89,10 @@ __all__ = [
     "setting",
     "load_params",
     "pipeline_evaluations",
+    "pipeline_evaluated_runs",
     "pipeline_replicates",
+    "pipeline_runs",
+    "pipeline_seeds",
     "pipeline_training",
     "PIPELINE_PROTOCOLS",
     "profile_sections",

@@ -2,9 +2,10 @@
 
 ``pipeline.train`` lists the variants it trains (``dvc.yaml``'s ``train@<variant>`` stages);
 ``pipeline.evaluate`` maps each evaluation protocol to the variants evaluated under it (the
-``eval_<protocol>`` stages); ``pipeline.replicates`` maps a variant to the variants that repeat it
-with other seeds (the tables show mean ± std over them). Each reader checks its list: every name a
-variant, listed once; errors name the key and the value.
+``eval_<protocol>`` stages); ``pipeline.seeds`` trains some of them at more seeds, each as the run
+``<variant>_seed<N>`` (``train_seed`` / ``eval_seed`` stages; :mod:`dipe.config.seeds`), and the
+tables show mean ± std over a variant's seeds. Each reader checks its list: every name a variant,
+listed once; errors name the key and the value.
 """
 
 from __future__ import annotations
@@ -14,15 +15,21 @@ from typing import Any, Mapping
 
 from dipe.config.errors import ConfigError, suggest
 
-__all__ = ["PIPELINE_PROTOCOLS", "PIPELINE_KEYS", "list_variants", "pipeline_evaluations",
-           "pipeline_replicates", "pipeline_training"]
+__all__ = ["PIPELINE_PROTOCOLS", "PIPELINE_KEYS", "SEED_PROTOCOLS", "list_variants", "pipeline_evaluations",
+           "pipeline_evaluated_runs", "pipeline_replicates", "pipeline_runs", "pipeline_seeds", "pipeline_training"]
 
 PIPELINE_PROTOCOLS: tuple[str, ...] = ("eigen", "benchmark", "regions", "cityscapes", "odometry")
 """The evaluation protocols (``dipe.evaluate.run`` evaluates these, ``dvc.yaml`` has an
 ``eval_<protocol>`` stage for each)."""
 
-PIPELINE_KEYS = ("train", "evaluate", "replicates")
+PIPELINE_KEYS = ("train", "evaluate", "seeds")
 """The keys of ``pipeline``."""
+
+SEED_KEYS = ("variants", "seeds")
+"""The keys of ``pipeline.seeds``."""
+
+SEED_PROTOCOLS = ("eigen", "regions")
+"""The protocols a seed run is evaluated under (``dvc.yaml``'s ``eval_seed`` stage)."""
 
 
 def list_variants(params: Mapping[str, Any]) -> list[str]:
@@ -76,40 +83,64 @@ def pipeline_evaluations(params: Mapping[str, Any]) -> dict[str, list[str]]:
     return out
 
 
-def pipeline_replicates(params: Mapping[str, Any]) -> dict[str, list[str]]:
-    """``pipeline.replicates``: variant -> the variants that repeat it with other seeds (each
-    a variant of its own, e.g. ``dipe_seed1: {label: DiPE, train: {seed: 1}}``). Every name
-    must be a variant; a replicate may not be a base or repeat. Errors name key and value."""
-    block = _pipeline_entry(params, "replicates") or {}
+def pipeline_seeds(params: Mapping[str, Any]) -> tuple[list[str], list[int]]:
+    """``pipeline.seeds``: (the variants trained at more seeds, those seeds). Each variant must be
+    trained and evaluated under :data:`SEED_PROTOCOLS` by the pipeline; the seeds are distinct
+    integers >= 1 (seed 0 is the row itself). Errors name the key and the value."""
+    block = _pipeline_entry(params, "seeds")
+    if block is None:
+        return [], []
     if not isinstance(block, Mapping):
-        raise ConfigError("pipeline.replicates: expected a mapping variant -> list of variants")
-    known = list_variants(params)
-    seen: set[str] = set()
-    out: dict[str, list[str]] = {}
-    for base, names in block.items():
-        if base not in known:
-            raise ConfigError(f"pipeline.replicates: unknown variant {base!r}" + suggest(str(base), known))
-        for name in _variant_list(names, f"pipeline.replicates.{base}", known):
-            if name in seen or name in block or name == base:
-                raise ConfigError(f"pipeline.replicates.{base}: {name!r} is already a base or "
-                                  "a replicate")
-            seen.add(name)
-        out[str(base)] = list(names)
-    return out
+        raise ConfigError("pipeline.seeds: expected a mapping with the keys " + ", ".join(map(repr, SEED_KEYS)))
+    for name in block:
+        if name not in SEED_KEYS:
+            raise ConfigError(f"unknown key {name!r} in pipeline.seeds" + suggest(str(name), SEED_KEYS))
+    variants = _variant_list(block.get("variants") or [], "pipeline.seeds.variants", list_variants(params))
+    seeds = block.get("seeds") or []
+    if (not isinstance(seeds, list) or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 1
+                                               for n in seeds) or len(set(seeds)) != len(seeds)):
+        raise ConfigError(f"pipeline.seeds.seeds: expected a list of distinct integers >= 1 (seed 0 is "
+                          f"the row itself), got {seeds!r}")
+    evaluations = pipeline_evaluations(params)
+    for protocol in SEED_PROTOCOLS:
+        missing = [v for v in variants if v not in evaluations.get(protocol, [])]
+        if missing:
+            raise ConfigError(f"pipeline.seeds.variants: {', '.join(missing)} not in "
+                              f"pipeline.evaluate.{protocol} (a seed run is evaluated under "
+                              f"{' and '.join(SEED_PROTOCOLS)}, beside its variant)")
+    return variants, list(seeds)
+
+
+def pipeline_replicates(params: Mapping[str, Any]) -> dict[str, list[str]]:
+    """variant -> its seed runs ``<variant>_seed<N>`` (``pipeline.seeds``), for each variant
+    trained at more seeds."""
+    variants, seeds = pipeline_seeds(params)
+    return {v: [f"{v}_seed{n}" for n in seeds] for v in variants} if seeds else {}
+
+
+def pipeline_evaluated_runs(params: Mapping[str, Any], protocol: str) -> list[str]:
+    """The runs evaluated under ``protocol``: its variants, each followed by its seed runs."""
+    replicates = pipeline_replicates(params) if protocol in SEED_PROTOCOLS else {}
+    return [run for v in pipeline_evaluations(params).get(protocol, []) for run in [v, *replicates.get(v, [])]]
+
+
+def pipeline_runs(params: Mapping[str, Any]) -> list[str]:
+    """Every run ``dvc repro`` trains: ``pipeline.train`` and the seed runs."""
+    replicates = pipeline_replicates(params)
+    return [run for v in pipeline_training(params) for run in [v, *replicates.get(v, [])]]
 
 
 def pipeline_training(params: Mapping[str, Any]) -> list[str]:
-    """``pipeline.train``: the variants ``dvc repro`` trains, each once. Every name must be a
-    variant, listed once; every variant that ``pipeline.evaluate`` or ``pipeline.replicates``
-    names must be trained. Variants outside it (``own_folder``: your own data) are trained by
+    """``pipeline.train``: the variants ``dvc repro`` trains, each once (at its own seed). Every
+    name must be a variant, listed once; every variant that ``pipeline.evaluate`` or
+    ``pipeline.seeds`` names must be trained. Variants outside it (``own_folder``: your own data) are trained by
     hand. Errors name the key and the value."""
     names = _pipeline_entry(params, "train")
     if names is None:
         return []
     names = _variant_list(names, "pipeline.train", list_variants(params))
     needed = {n for listed in pipeline_evaluations(params).values() for n in listed}
-    for base, reps in pipeline_replicates(params).items():
-        needed.update([base, *reps])
+    needed.update(pipeline_seeds(params)[0])
     untrained = sorted(needed - set(names))
     if untrained:
         raise ConfigError("pipeline.train: evaluated but not trained by the pipeline: "

@@ -18,7 +18,7 @@ import yaml
 from dipe.config.coerce import build, merge
 from dipe.config.errors import ConfigError, DataRequirementError, suggest
 from dipe.config.masks import check_masks_for_data
-from dipe.config.pipeline import list_variants, pipeline_evaluations, pipeline_replicates, pipeline_training
+from dipe.config.pipeline import list_variants, pipeline_evaluations, pipeline_seeds, pipeline_training
 from dipe.config.seeds import seed_run
 from dipe.config.study import study_runs
 from dipe.config.schema import PROFILE_SECTIONS, SECTIONS, Config, MethodConfig, TrainConfig
@@ -49,7 +49,7 @@ def load_params(path: str | Path = "params.yaml") -> dict:
             raise ConfigError(f"unknown key {key!r} at the top level of {path}" + suggest(key, TOP_KEYS))
     try:
         pipeline_evaluations(params)
-        pipeline_replicates(params)
+        pipeline_seeds(params)
         pipeline_training(params)
         study_runs(params)
     except ConfigError as err:

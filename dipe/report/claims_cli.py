@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def seed_groups(params: Mapping[str, Any], profile: str | None,
                 params_path: str) -> dict[str, list[tuple[int, str]]]:
     """variant -> [(its training seed, the run)] for every variant with seed replicates
-    (``pipeline.replicates``): the base run and each replicate, by seed."""
+    (``pipeline.seeds``): the base run and each seed run, by seed."""
     from dipe.config import load_config, pipeline_replicates
 
     groups = {}

@@ -7,8 +7,8 @@ import argparse
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from dipe.config import (list_variants, load_config, load_params, pipeline_evaluations,
-                         pipeline_replicates, pipeline_training, variant_train_by_profile)
+from dipe.config import (list_variants, load_config, load_params, pipeline_evaluated_runs,
+                         pipeline_replicates, pipeline_runs, variant_train_by_profile)
 from dipe.report.paper import load_paper_numbers, unknown_variants
 from dipe.report.runs import RunCheck, check_runs
 
@@ -35,8 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def variant_labels(params: Mapping[str, Any]) -> dict[str, str]:
     """variant -> its params.yaml ``label`` (the base method's label where it sets none)."""
     base = (params.get("method") or {}).get("label") or ""
-    return {name: str((block or {}).get("label") or base or name)
-            for name, block in (params.get("variants") or {}).items()}
+    labels = {name: str((block or {}).get("label") or base or name)
+              for name, block in (params.get("variants") or {}).items()}
+    for variant, runs in pipeline_replicates(params).items():
+        labels.update({run: labels[variant] for run in runs})
+    return labels
 
 
 def profile_note(profile: str, synthetic: bool) -> str:
@@ -63,10 +66,10 @@ def training_notes(params: Mapping[str, Any], profile: str) -> dict[str, str]:
 
 def run_checks(params: Mapping[str, Any], profile: str | None, params_path: str | Path,
                overrides: Sequence[str] = ()) -> dict[str, RunCheck]:
-    """variant -> whether its training learned (:mod:`dipe.report.runs`), for every variant of
-    ``pipeline.train``, from its run folder under ``profile``."""
+    """run -> whether its training learned (:mod:`dipe.report.runs`), for every run the pipeline
+    trains (``pipeline.train`` and the seed runs), from its run folder under ``profile``."""
     return check_runs({v: load_config(v, profile, list(overrides), params_path).run_dir
-                       for v in pipeline_training(params)})
+                       for v in pipeline_runs(params)})
 
 
 def _readme(args: argparse.Namespace) -> int:
@@ -102,7 +105,7 @@ def main(args: argparse.Namespace) -> int:
     protocols = dict.fromkeys(t.protocol for t in tables)
     for protocol in protocols:
         names, files = load_variant_metrics(cfg.results_dir, protocol,
-                                            pipeline_evaluations(params).get(protocol, []))
+                                            pipeline_evaluated_runs(params, protocol))
         variants = build_variants_table(paper, protocol, params, files, names, variant_labels(params),
                                         pipeline_replicates(params), checks)
         paths += write_variants_table(variants, Path(cfg.results_dir) / "tables")

@@ -55,13 +55,13 @@ def show_curves(stage: Any, table_ids: Sequence[str], metric: str = "val/abs_rel
 
 
 def show_replicate_curves(stage: Any, metric: str = "val/abs_rel") -> None:
-    """The ``metric`` curves of each seed-replicated variant (``pipeline.replicates``) next to
+    """The ``metric`` curves of each variant trained at more seeds (``pipeline.seeds``) next to
     its replicates: one figure per base variant."""
     from dipe.config import pipeline_replicates
 
     replicates = pipeline_replicates(stage.params)
     if not replicates:
-        print("no seed replicates in params.yaml (pipeline.replicates)")
+        print("no seed runs in params.yaml (pipeline.seeds)")
     for base, names in replicates.items():
         _display_curves(stage, [base, *names], metric)
 

@@ -12,7 +12,7 @@ short table below ours; LaTeX keeps the paper's order in one table, and the CSV 
 A row whose training failed (:mod:`dipe.report.runs`) says so after its label.
 
 Ours is ``value (95 % interval)``, followed by ``; mean ± std over N seeds`` where the variant
-has seed replicates (params.yaml ``pipeline.replicates``); Table V's is ``mean ± std (interval of
+has seed runs (params.yaml ``pipeline.seeds``); Table V's is ``mean ± std (interval of
 the mean)`` over snippets. A missing value is "—". The CSV keeps full precision and one column
 per bound (``<metric>_lo``, ``<metric>_hi``) and per seed statistic (``<metric>_seed_mean``,
 ``<metric>_seed_std``, ``<metric>_seeds``) for programs; Markdown and LaTeX round to the paper's

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from dipe.config import (find_repo_root, load_config, load_params, pipeline_evaluations,
+from dipe.config import (find_repo_root, load_config, load_params, pipeline_evaluated_runs,
                          pipeline_replicates)
 from dipe.report.cli import profile_note, run_checks, training_notes, variant_labels
 from dipe.report.paper import load_paper_numbers
@@ -84,7 +84,7 @@ class Stage:
         """The variants evaluated under ``protocol`` that no paper row maps, beside the base
         row, written to ``results/tables/variants_<protocol>.{md,csv}``."""
         names, files = load_variant_metrics(self.metrics_root, protocol,
-                                            pipeline_evaluations(self.params).get(protocol, []))
+                                            pipeline_evaluated_runs(self.params, protocol))
         table = build_variants_table(load_paper_numbers(), protocol, self.params, files, names,
                                      self.labels(), pipeline_replicates(self.params),
                                      self.run_checks())

@@ -371,7 +371,7 @@ def build_tables(results_dir: str | Path, paper: PaperNumbers | None = None,
                  run_checks: Mapping[str, RunCheck] | None = None,
                  floor: Mapping[str, Any] | None = None) -> list[Table]:
     """Every table (or those in ``table_ids``) from ``<results_dir>/metrics/``; ``replicates``
-    and ``run_checks`` as in :func:`build_table` (params.yaml's ``pipeline.replicates``);
+    and ``run_checks`` as in :func:`build_table` (params.yaml's ``pipeline.seeds``);
     ``variant_notes``: variant -> a note that every table showing it (or one of its replicates)
     carries; ``floor``: the truth metrics' ``floor``, shown in :data:`FLOOR_TABLES`."""
     variant_notes = variant_notes or {}

@@ -20,6 +20,7 @@ from typing import Any, Mapping, Sequence
 
 import yaml
 
+from dipe.config.seeds import is_run, seed_run
 from dipe.io import atomic_write_text
 from dipe.report.paper import PaperNumbers, PaperTable
 from dipe.report.render import METRIC_HEADERS
@@ -81,7 +82,14 @@ def unmapped_variants(paper: PaperNumbers, protocol: str, evaluated: Sequence[st
 
 
 def _changes(params: Mapping[str, Any], variant: str) -> dict[str, Any]:
-    block = (params.get("variants") or {}).get(variant) or {}
+    """The variant's overrides; a seed run ``<variant>_seed<N>``'s are its variant's and
+    ``train: {seed: N}``."""
+    variants = params.get("variants") or {}
+    if variant not in variants:
+        base, seed = seed_run(variant, variants)
+        changes = _changes(params, base)
+        return {**changes, "train": {**(changes.get("train") or {}), "seed": seed}}
+    block = variants.get(variant) or {}
     return {k: v for k, v in block.items() if k not in _IGNORED_KEYS}
 
 
@@ -96,8 +104,8 @@ def base_variant(paper: PaperNumbers, protocol: str, params: Mapping[str, Any]) 
 
 def overrides_text(params: Mapping[str, Any], variant: str) -> str:
     """The variant's params.yaml overrides of ``method:`` in YAML's flow style ("none": the base
-    method itself; "not in params.yaml" where the variant is not defined)."""
-    if variant not in (params.get("variants") or {}):
+    method itself; "not in params.yaml" where the variant is not defined, nor a seed run of one)."""
+    if not is_run(variant, params.get("variants") or {}):
         return NOT_DEFINED
     changes = _changes(params, variant)
     if not changes:
