@@ -326,7 +326,7 @@ stages:
       - results/benchmarks/efficiency.json  # the efficiency claim (python -m benchmarks efficiency)
     params:
       - profile
-      - pipeline.replicates
+      - pipeline.seeds
     outs:
       - results/tables/claims.md:
           cache: false
@@ -390,7 +390,7 @@ stages:
     params:
       - profile
       - profiles.${profile}.train
-      - pipeline.replicates
+      - pipeline.seeds
     outs:
       - results/notebooks/03_ablations.ipynb:
           cache: false
