@@ -129,8 +129,7 @@ def stage_log(stage: str) -> Path:
 
 def train_stages(stage_names: Sequence[str], pipeline: Pipeline = PIPELINES["default"]) -> list[str]:
     """The training stages (``train@<variant>``, ``train_seed@<variant>-<seed>``; the study's
-    ``study_train*``) among ``dvc stage
-    list --name-only``'s lines, in order."""
+    ``study_train*``) among ``dvc stage list --name-only``'s lines, in order."""
     return [name.strip() for name in stage_names
             if name.strip().startswith(pipeline.train_prefix) and "@" in name]
 
