@@ -3,7 +3,8 @@
 Import rule (who may import whom; keep to it). Every module may import ``dipe.errors``,
 ``dipe.io`` and ``dipe.config``; beyond those:
 
-- ``dipe.errors`` depends on nothing of the project; ``dipe.io`` and ``dipe.config`` only on
+- ``dipe.errors`` and ``dipe.kernels`` (the CPU kernels' pin, applied here, before torch, numpy
+  or OpenCV loads) depend on nothing of the project; ``dipe.io`` and ``dipe.config`` only on
   ``errors``.
 - ``dipe.geometry``, ``dipe.photometric``, ``dipe.masks``: pure tensor functions; nothing of the
   project but each other (``masks`` may use ``photometric``).
@@ -28,5 +29,9 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
 
 ``tests/test_import_rule.py`` enforces this.
 """
+
+from dipe import kernels as _kernels
+
+_kernels.pin()
 
 __version__ = "0.1.0"

@@ -21,6 +21,7 @@ results_dir = None     # None: a temporary folder (smoke runs write nothing into
 from pathlib import Path
 import json, os, tempfile
 
+import dipe  # first: it holds the CPU kernels to AVX2 (dipe.kernels) before numpy loads
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -45,8 +46,10 @@ if cfg.data.synthetic:
     from dipe.synthetic import generate
     world = generate(cfg.synthetic, cfg.data, ROOT / cfg.data.root, progress=False)
     manifest = world.manifest
-    print(("up to date: " if world.skipped else "generated: ")
-          + f"{manifest['files']} files, {manifest['bytes'] / 1e6:.1f} MB")
+    # the same line whether this run generated the world or found it complete (an executed
+    # notebook must not depend on how the run began)
+    print(f"world: {manifest['files']} files, {manifest['bytes'] / 1e6:.1f} MB, "
+          f"content digest {manifest['content_sha256'][:12]}")
 else:
     manifest = None
 summary = check_datasets(cfg)

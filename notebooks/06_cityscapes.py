@@ -20,6 +20,7 @@ profile = "smoke"      # smoke | mini | paper
 results_dir = None     # None: a temporary folder (smoke runs write nothing into the repo)
 
 # %%
+import dipe  # first: it holds the CPU kernels to AVX2 (dipe.kernels) before numpy loads
 import matplotlib
 
 matplotlib.use("Agg")

@@ -27,6 +27,7 @@ results_dir = None     # where the study's metrics are and its tables go; None: 
 import tempfile
 from pathlib import Path
 
+import dipe  # first: it holds the CPU kernels to AVX2 (dipe.kernels) before numpy loads
 import matplotlib
 
 matplotlib.use("Agg")

@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "dipe"
 BASE = {"errors", "io", "config"}
 # part -> the parts it may import beyond BASE (and itself)
 ALLOWED = {
-    "errors": set(), "io": set(), "config": {"errors"},
+    "errors": set(), "io": set(), "config": {"errors"}, "kernels": set(),
     "geometry": set(), "photometric": set(), "masks": {"photometric", "geometry"},
     "objective": {"geometry", "photometric", "masks"},
     "nets": {"geometry"},
@@ -26,9 +26,9 @@ ALLOWED = {
     "dag": set(),
     "truth": {"geometry", "photometric", "masks", "data", "evaluate", "metrics"},
 }
-# parts that may not import even BASE: the rule's foundations, the pure metric functions and the
-# optimiser
-STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set(), "optim": set()}
+# parts that may not import even BASE: the rule's foundations, the pure metric functions, the
+# optimiser and the kernels' pin (loaded by dipe/__init__.py before anything else)
+STANDALONE = {"errors": set(), "io": {"errors"}, "metrics": set(), "optim": set(), "kernels": set()}
 ROUTERS = {"cli", "__main__"}  # dipe/cli.py routes every subcommand (lazily) and may import anything
 
 
