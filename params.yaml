@@ -51,12 +51,26 @@ profiles:
       root: data/synthetic/mini
       synthetic: true
     synthetic:
-      seed: 0
-      kitti: {width: 416, height: 128, dates: 2, train_drives: 6, val_drives: 2, test_drives: 3,
-              frames_per_drive: 80, test_frames_per_drive: 20, benchmark_val_frames: 60}
+      # KITTI's traffic: every motion pattern's share of the pixels of the training, validation
+      # and test splits within 1.5x of KITTI's (the authors' labels; results/metrics/data/mini.json,
+      # notebook 01), the vehicles mostly parked, as in KITTI. The shares of a split are a sum over
+      # few rare events (an oncoming bus passing fills a third of the frame), so they spread from
+      # world to world: of world seeds 0-5, seeds 2, 3 and 4 hold every training and validation
+      # share within 1.5x, seed 4 the test's too (experiments/traffic_calibration.py, a quarter of
+      # the resolution; experiments/README.md). The world is seed 4.
+      seed: 4
+      # many short drives (10 frames, 1 s): the shares average over many independent drives;
+      # 1,200 training, 720 validation samples; 420 test frames (KITTI's Eigen split: 697)
+      kitti: {width: 416, height: 128, dates: 2, train_drives: 200, val_drives: 120, test_drives: 140,
+              frames_per_drive: 10, test_frames_per_drive: 3, benchmark_val_frames: 60,
+              pattern_guarantee: []}
       odometry: {sequences: 11, frames_per_sequence: 60, width: 416, height: 128}
       cityscapes: {width: 384, height: 192, train_cities: 2, val_cities: 1, test_cities: 2,
                    snippets_per_city: 5}
+      # per 100 m of road in view (dipe.config.AgentsConfig): vehicles ahead at 20-50 m, oncoming
+      # and crossing vehicles rare, parked vehicles as common as in the dense world
+      agents: {similar: 1.3, similar_gap: [20.0, 50.0], oncoming: 0.24, crossing: 0.095, slow: 0.5,
+               jam_probability: 0.075, pedestrians: 5.3, cyclists: 0.6, parked: 8.0}
     train:
       height: 64
       width: 192

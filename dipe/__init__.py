@@ -1,7 +1,7 @@
 """dipe: a reproducible replication of DiPE (Jiang et al., IEEE Sensors Journal).
 
 Import rule (who may import whom; keep to it). Every module may import ``dipe.errors``,
-``dipe.io`` and ``dipe.config``; beyond those:
+``dipe.io``, ``dipe.config`` and ``dipe.kernels``; beyond those:
 
 - ``dipe.errors`` and ``dipe.kernels`` (the CPU kernels' pin, applied here, before torch, numpy
   or OpenCV loads) depend on nothing of the project; ``dipe.io`` and ``dipe.config`` only on

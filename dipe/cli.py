@@ -40,6 +40,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("dipe.train.cli", "train a variant from params.yaml"),
     "evaluate": ("dipe.evaluate.cli", "evaluate a trained variant under a protocol"),
     "truth": ("dipe.truth.cli", "the paper's mechanism, measured on the world's truth"),
+    "traffic": ("dipe.report.traffic_cli", "each motion pattern's share per split, beside KITTI's"),
     "claims": ("dipe.report.claims_cli", "the claims scorecard: the paper's claims, tested"),
     "report": ("dipe.report.cli", "render the paper's tables and figures from results/"),
     "predict": ("dipe.predict.cli", "depth for your own images, folders and videos"),

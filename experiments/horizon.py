@@ -1,9 +1,9 @@
 """The learning horizon: when does a row stop seeing through the moving vehicles?
 
 Trains four rows (the DORN-style depth-supervised row, Monodepth2-M, DiPE w/o outlier masking,
-DiPE; seed 0) to 16x the default length, 2,304 steps of batch 4, validating every 144 steps (one
-epoch of 144 steps, the rate x0.2 after epoch 11), on the study's profile (mini's world and shared
-start), with the pipeline's own trainer. The trainer logs, per motion pattern of the validation
+DiPE; seed 0) to 16x the default length, 2,304 steps of batch 4, validating every 144 steps on 240
+validation samples (one epoch of 144 steps, the rate x0.2 after epoch 11), on a profile's world
+and shared start (``--profile``, default ``mini``), with the pipeline's own trainer. The trainer logs, per motion pattern of the validation
 drives, abs rel and the bias (median log ratio, + = too far) against the world's exact depth
 (``val/<pattern>/abs_rel``, ``val/<pattern>/bias``). The report gives each row's first validation
 step at which it has learned the vehicles (|bias| <= 0.10 on similarly and dissimilarly moving
@@ -12,11 +12,14 @@ ones and dynamic abs rel <= 0.30), or that it has not by the last one, and draws
     python experiments/horizon.py train --row dipe          # one row, resumable (40 to 45 min of a core)
     python experiments/horizon.py train --row dipe --seed 1 # another seed (paired with the ablation's)
     python experiments/horizon.py evaluate --row dipe       # its test metrics (Eigen and per motion pattern)
-    python experiments/horizon.py report                    # experiments/results/horizon.json, horizon/tables/, figures/
+    python experiments/horizon.py report                    # experiments/results/horizon_mini.json, horizon_mini/tables/, figures/
+    python experiments/horizon.py --profile traffic_dense train --row dipe   # on another world
 
 Run two rows at a time on two cores (``taskset -c 0`` / ``-c 1``). The runs go to
-``runs/horizon/study/<row>_seed<N>/`` and resume bit for bit after an interruption; their test
-metrics to ``experiments/results/horizon/metrics/``. A seed's two rows share initial weights and
+``runs/horizon/<profile>/<row>_seed<N>/`` and resume bit for bit after an interruption; their test
+metrics to ``experiments/results/horizon_<profile>/metrics/``. (``experiments/results/horizon/``,
+``horizon.json`` and ``figures/horizon*.png`` hold the measurement on the earlier, dense world, at
+40 validation samples: experiments/README.md, items 19 and 21.) A seed's two rows share initial weights and
 data order (as in the study), so DiPE against its ablation at this length is paired by seed. The
 report's curves and learned steps are seed 0's; its tables are the test metrics of every evaluated
 run (``horizon/tables/horizon_table_4.md``: mean ± std over seeds, the study's Table IV) and DiPE −
@@ -38,17 +41,22 @@ REPO = Path(__file__).resolve().parents[1]
 RUNS = REPO / "runs" / "horizon"
 ROWS = ("dorn", "monodepth2_m", "baseline2_weighted", "dipe")
 OVERRIDES = ("train.epochs=16", "train.steps_per_epoch=144", "train.lr_milestones=[11]",
-             f"paths.runs={RUNS}")
+             "train.val_max_samples=240", f"paths.runs={RUNS}")
+PROFILE = "mini"  # the world and shared start (main's --profile)
 BIAS_LIMIT = 0.10
 DYNAMIC_ABS_REL_LIMIT = 0.30
 CURVES = ("dynamic/abs_rel", "similar/bias", "dissimilar/bias", "background/abs_rel", "abs_rel")
-RESULTS = REPO / "experiments" / "results" / "horizon"
+
+
+def results_dir(profile: str | None = None) -> Path:
+    """Where the horizon's test metrics and tables of ``profile``'s world go."""
+    return REPO / "experiments" / "results" / f"horizon_{profile or PROFILE}"
 STUDY_PAIRED = REPO / "results" / "study" / "metrics" / "paired.json"
 METHOD, ABLATION = "dipe", "baseline2_weighted"
 
 
 def run_folder(row: str, seed: int = 0) -> Path:
-    return RUNS / "study" / f"{row}_seed{seed}"
+    return RUNS / PROFILE / f"{row}_seed{seed}"
 
 
 def read_curve(path: Path) -> list[tuple[int, float]]:
@@ -82,7 +90,7 @@ def learned_step(curves: Mapping[str, Sequence[tuple[int, float]]], bias_limit: 
 
 def _dipe(command: str, row: str, seed: int, *args: str, overrides: Sequence[str] = OVERRIDES) -> int:
     """``python -m dipe <command>`` for the run ``<row>_seed<seed>`` at the horizon's length."""
-    return subprocess.run([sys.executable, "-m", "dipe", command, "--profile", "study", "--variant",
+    return subprocess.run([sys.executable, "-m", "dipe", command, "--profile", PROFILE, "--variant",
                            f"{row}_seed{seed}", *args, *[x for o in overrides for x in ("--set", o)]],
                           cwd=REPO).returncode
 
@@ -92,8 +100,8 @@ def train(row: str, seed: int = 0) -> int:
 
 
 def evaluate(row: str, seed: int = 0) -> int:
-    """The run's Eigen and per-motion-pattern test metrics, into :data:`RESULTS`."""
-    results = f"paths.results={RESULTS.relative_to(REPO).as_posix()}"
+    """The run's Eigen and per-motion-pattern test metrics, into :func:`results_dir`."""
+    results = f"paths.results={results_dir().relative_to(REPO).as_posix()}"
     return _dipe("evaluate", row, seed, "--protocol", "eigen", "regions", "--quiet",
                  overrides=(*OVERRIDES, results))
 
@@ -159,7 +167,7 @@ def tables(results: Path, steps: int, figures: Path) -> dict:
         matplotlib.use("Agg")
         fig = paired_figure(paired, "DiPE", "DiPE w/o Ol. m.")
         figures.mkdir(parents=True, exist_ok=True)
-        fig.savefig(figures / "horizon_paired.png", dpi=120)
+        fig.savefig(figures / f"horizon_{PROFILE}_paired.png", dpi=120)
     return {"seeds": seeds, "runs": {row: len(runs) for row, runs in groups.items()},
             "paired": {region: {measure: {k: e[k] for k in ("mean", "low", "high", "n", "better")}
                                 for measure, e in measures.items()} for region, measures in paired.items()}}
@@ -167,7 +175,7 @@ def tables(results: Path, steps: int, figures: Path) -> dict:
 
 def report(out: Path, figure: Path) -> dict:
     overrides = [o.replace(str(RUNS), RUNS.relative_to(REPO).as_posix()) for o in OVERRIDES]  # no checkout path
-    summary = {"overrides": overrides, "bias_limit": BIAS_LIMIT,
+    summary = {"profile": PROFILE, "overrides": overrides, "bias_limit": BIAS_LIMIT,
                "dynamic_abs_rel_limit": DYNAMIC_ABS_REL_LIMIT, "rows": {}}
     curves_by_row = {}
     for row in ROWS:
@@ -204,13 +212,15 @@ def report(out: Path, figure: Path) -> dict:
         figure.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(figure, dpi=120)
     steps = max((entry["last_step"] for entry in summary["rows"].values()), default=0)
-    summary["test"] = tables(RESULTS, steps, figure.parent)
+    summary["test"] = tables(results_dir(), steps, figure.parent)
     out.write_text(json.dumps(summary, indent=1) + "\n")
     return summary
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    global PROFILE
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--profile", default=PROFILE, help="the world and shared start (default: %(default)s)")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("train", help="train one row to the horizon (resumes)")
     run.add_argument("--row", choices=ROWS, required=True)
@@ -219,21 +229,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     ev.add_argument("--row", choices=ROWS, required=True)
     ev.add_argument("--seed", type=int, default=0)
     rep = sub.add_parser("report", help="the learned steps and the curves")
-    rep.add_argument("--out", type=Path, default=REPO / "experiments" / "results" / "horizon.json")
-    rep.add_argument("--figure", type=Path, default=REPO / "experiments" / "figures" / "horizon.png")
+    rep.add_argument("--out", type=Path, default=None, help="default: experiments/results/horizon_<profile>.json")
+    rep.add_argument("--figure", type=Path, default=None, help="default: experiments/figures/horizon_<profile>.png")
     args = parser.parse_args(argv)
+    PROFILE = args.profile
     if args.command == "train":
         return train(args.row, args.seed)
     if args.command == "evaluate":
         return evaluate(args.row, args.seed)
-    summary = report(args.out, args.figure)
+    summary = report(args.out or REPO / "experiments" / "results" / f"horizon_{PROFILE}.json",
+                     args.figure or REPO / "experiments" / "figures" / f"horizon_{PROFILE}.png")
     for row, entry in summary["rows"].items():
         when = entry["learned_step"]
         print(f"{row}: " + (f"learned the vehicles at step {when}" if when is not None
                             else f"not learned by step {entry['last_step']}"))
     test = summary["test"]
     print(f"test metrics of {test['runs']}; {METHOD} − {ABLATION} paired over seeds {test['seeds']}")
-    print((RESULTS / "tables" / "horizon_paired.md").read_text(), end="")
+    print((results_dir() / "tables" / "horizon_paired.md").read_text(), end="")
     return 0
 
 

@@ -82,20 +82,30 @@ if cfg.data.synthetic:  # the world's own truth: dense depth and labels of every
     show_image(world_sheet)
 
 # %% [markdown]
-# ## Motion patterns in the test set
+# ## How much of what the networks see moves
 #
-# The share of evaluated pixels per motion pattern (the paper's KITTI labels: 96.29 % background, 3.71 % dynamic).
+# The paper's argument rests on the moving objects being few: in KITTI's Eigen test set they hold 3.2 % of all pixels (the authors' labels) and 3.71 % of the ground-truth pixels (Table IV). Each motion pattern's share per split (all pixels of the split's frames; the test's also of its ground-truth pixels, as Table IV counts them), × KITTI's in brackets; then how often each pattern is in a frame, how many of the vehicles are parked, and where the oncoming and crossing vehicles stand. On the real data only the test split has labels.
 
 # %%
+from dipe.evaluate.traffic import traffic_statistics
 from dipe.io import atomic_write_json
-from dipe.data.inventory import motion_pattern_shares
-shares = motion_pattern_shares(cfg)
-print(json.dumps(shares, indent=1))
-record = {"profile": cfg.profile, "datasets": summary, "eigen_test_motion_patterns": shares}
+from dipe.report.notebook import show_markdown
+from dipe.report.traffic import KITTI_FACTOR, kitti_like, traffic_markdown, worst_factor
+traffic = traffic_statistics(cfg)
+show_markdown(traffic_markdown({cfg.profile: traffic}))
+for split, ratios in traffic["ratio_to_kitti"].items():
+    factor = worst_factor(ratios)
+    print(f"{split}: every moving pattern within {factor:.2f}x of KITTI's share" if factor
+          else f"{split}: a moving pattern is absent")
+if "train" in traffic["splits"]:
+    print(f"training and validation splits within {KITTI_FACTOR}x of KITTI's for every pattern:",
+          kitti_like(traffic))
+record = {"profile": cfg.profile, "datasets": summary, "traffic": traffic}
 atomic_write_json(RESULTS / "metrics" / "data" / f"{cfg.profile}.json", record)
 # the stamp later stages depend on: absent in a fresh clone, so `dvc repro` prepares the data
 # `world`: the digest of every file of the synthetic world, so dvc.lock proves a regenerated
 # world the same byte for byte (and a change of the generator that writes the same files
 # retrains nothing)
 atomic_write_json(ROOT / "data" / "prepared" / f"{cfg.profile}.json",
-                  dict(record, world=manifest and manifest["content_sha256"]));
+                  {"profile": cfg.profile, "datasets": summary,
+                   "world": manifest and manifest["content_sha256"]});

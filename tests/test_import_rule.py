@@ -6,7 +6,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "dipe"
-BASE = {"errors", "io", "config"}
+BASE = {"errors", "io", "config", "kernels"}
 # part -> the parts it may import beyond BASE (and itself)
 ALLOWED = {
     "errors": set(), "io": set(), "config": {"errors"}, "kernels": set(),

@@ -105,6 +105,10 @@ class KittiWorldConfig:
     ego_speed: float = setting(10.0, **bounds(0, lo_open=True))  # mean m/s (KITTI: about 1 m per frame)
     velodyne_step_deg: float = setting(0.5, **bounds(0.05, 5.0))  # horizontal step of the 64-beam scan
     velodyne_sector_deg: float = setting(110.0, **bounds(10.0, 360.0))  # scanned sector around forward
+    # the splits whose drives hold at least one agent of every motion pattern (each placed in view
+    # at a random moment): a small world's test split then has every pattern, at the price of
+    # shares far above KITTI's; [] leaves every drive's traffic to the densities of `agents`
+    pattern_guarantee: list[Literal["train", "val", "test"]] = setting(["val", "test"])
 
 
 @dataclass(frozen=True)
@@ -134,7 +138,8 @@ class CityscapesWorldConfig:
 class AgentsConfig:
     """Agent densities: expected count per 100 m of the road the ego sees during a drive
     (similar: per 100 m ahead of the ego; crossing: per side street passed; parked: per 100 m of
-    each parking lane). Test drives always get at least one agent of every motion pattern."""
+    each parking lane). The drives of ``kitti.pattern_guarantee`` (and Cityscapes' validation
+    and test snippets) get at least one agent of every motion pattern."""
 
     similar: float = setting(1.5, **bounds(0))  # ahead in the ego lane at about ego speed
     oncoming: float = setting(2.0, **bounds(0))  # in the other lane, towards the ego
@@ -144,6 +149,15 @@ class AgentsConfig:
     cyclists: float = setting(1.0, **bounds(0))
     parked: float = setting(8.0, **bounds(0))  # static, labelled background
     jam_probability: float = setting(0.2, **bounds(0, 1))  # a drive's oncoming lane is a slow queue
+    # the mean gap (m) of a vehicle ahead in the ego lane, drawn uniformly in this range: near ones
+    # fill much of the image (a bus at 9 m: half of it)
+    similar_gap: list[float] = setting([9.0, 40.0])
+
+    def _validate(self, where: str) -> None:
+        gap = self.similar_gap
+        if len(gap) != 2 or not 0 < gap[0] <= gap[1]:
+            raise ConfigError(f"{where}.similar_gap = {gap}: expected [nearest, farthest] in metres, "
+                              "0 < nearest <= farthest")
 
 
 @dataclass(frozen=True)
@@ -203,6 +217,13 @@ class TrainConfig:
     # seed's initial weights do from what its draws do (README, "How mini starts and learns")
     data_seed: Optional[int] = None
     deterministic: bool = True  # PyTorch's deterministic algorithms
+    # the networks' arithmetic (dipe.train.precision): fp32, as Monodepth2 and the authors train;
+    # bf16, autocast over the depth and pose networks (their outputs, the objective, the outlier
+    # band's statistics, the losses and Adam's state stay float32; checkpoints are float32). bf16
+    # is fast where the CPU or GPU has it natively (AVX512-BF16 or AMX with DIPE_KERNELS=native;
+    # CUDA Ampere and later) and emulated, slower, elsewhere
+    precision: Literal["fp32", "bf16"] = "fp32"
+    channels_last: bool = False  # the networks' activations and weights in NHWC memory order
     # intra-op threads of one CPU training (None: the usable cores, shared among torchrun's local
     # ranks). A fixed count makes the numbers independent of how many trainings share the
     # machine (`python -m dipe repro --jobs`): float sums are ordered by the thread count.

@@ -11,8 +11,6 @@ from dipe.data.errors import dataset_missing, split_missing
 from dipe.data.test_samples import eval_samples
 from dipe.data.splits import SPLIT_FILES, read_split_file
 
-MOTION_PATTERNS = ("background", "similar", "dissimilar", "slow", "pedestrian", "cyclist")
-
 
 def check_datasets(cfg: Any) -> dict[str, int]:
     """Count the lines of every split list of every dataset; raise the one clear error for a
@@ -38,28 +36,6 @@ def check_datasets(cfg: Any) -> dict[str, int]:
                 total += len(read_split_file(path, (1, 2, 3, 4)))
             counts[f"{dataset}/{split}"] = total
     return counts
-
-
-def motion_pattern_shares(cfg: Any) -> dict[str, dict[str, float]]:
-    """Pixels with ground truth per motion pattern over the Eigen test set (no crop).
-
-    Returns ``{pattern: {"pixels": n, "percent": p}}`` plus ``"dynamic"`` (patterns 1-5); empty
-    when the test set has no motion labels.
-    """
-    counts = np.zeros(len(MOTION_PATTERNS), dtype=np.int64)
-    for sample in eval_samples(cfg, "eigen"):
-        if sample.motion_labels is None:
-            continue
-        labels = sample.motion_labels[sample.depth_gt > 0]
-        counts += np.bincount(labels.ravel(), minlength=len(MOTION_PATTERNS))[: len(MOTION_PATTERNS)]
-    total = int(counts.sum())
-    if total == 0:
-        return {}
-    shares = {name: {"pixels": int(n), "percent": 100.0 * n / total}
-              for name, n in zip(MOTION_PATTERNS, counts)}
-    dynamic = int(counts[1:].sum())
-    shares["dynamic"] = {"pixels": dynamic, "percent": 100.0 * dynamic / total}
-    return shares
 
 
 def eval_contact_sheet(cfg: Any, out: Any, count: int = 3) -> Any:

@@ -94,7 +94,7 @@ def drive_world(syn: SyntheticConfig, drive: DrivePlan) -> World:
     k = syn.kitti
     times = _frame_times(syn.seed, "kitti_times", (drive.index,), drive.frames, k.frame_rate, 0.002)
     spec = WorldSpec(tuple(times), k.ego_speed, syn.agents, urban=False, sharp_turns=0.35,
-                     guarantee_patterns=drive.role in ("test", "val"))
+                     guarantee_patterns=drive.role in k.pattern_guarantee)
     return build_world(seed_sequence(syn.seed, "kitti_world", drive.index), spec)
 
 

@@ -138,7 +138,6 @@ _CRAWLING_TRAFFIC = _VehicleMix(truck=0.05, bus=0.0)  # vehicles crawling along 
 _PARKED_VEHICLES = _VehicleMix(truck=0.06, bus=0.0)
 
 _SIMILAR_STRETCH = 60.0  # road over which agents.similar (per 100 m) counts the vehicles ahead
-_SIMILAR_GAP = (9.0, 40.0)  # a vehicle ahead: its mean gap to the ego
 _SIMILAR_GAP_SWING = (0.0, 2.0)  # the amplitude of its gap's slow variation
 _SIMILAR_GAP_RATE = (0.15, 0.5)  # the variation's angular frequency, rad/s
 _JAM_START = (0.0, 5.0)  # the queue's first vehicle: this far into the stretch in view
@@ -480,7 +479,7 @@ def _similar(p: _Placement, a: AgentsConfig) -> None:
     """Similar motion: ahead in the ego lane, the gap varying slowly."""
     rng = p.rng
     for _ in range(_poisson(rng, a.similar, _SIMILAR_STRETCH, p.at_least(1))):
-        gap = rng.uniform(*_SIMILAR_GAP)
+        gap = rng.uniform(*a.similar_gap)
         swing = rng.uniform(*_SIMILAR_GAP_SWING)
         p.add(_vehicle(rng), ag.RoadMotion(p.ego_d, gap, follow=1.0, amp=swing, w=rng.uniform(*_SIMILAR_GAP_RATE),
                                            phase=rng.uniform(0, 2 * np.pi)), MOTION.SIMILAR)

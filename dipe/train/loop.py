@@ -22,6 +22,7 @@ import torch
 from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
+from dipe import kernels
 from dipe.config import Config, load_config, to_dict
 from dipe.data import worker_init_fn
 from dipe.optim import adam
@@ -29,6 +30,7 @@ from dipe.train import state as run_state
 from dipe.train.distributed import DistContext, cpu_threads, init_distributed
 from dipe.train.hooks import CurveHook, StepRecord, TimingHook, ends_window, peak_memory_mb
 from dipe.train.logger import NullLogger, RunLogger
+from dipe.train.precision import NetworkPrecision, precision_notice
 from dipe.train.result import RunResult, stored_config
 from dipe.train.run_folder import RunConflictError, RunFolder, run_paths
 from dipe.train.sampling import IndexSampler, derived_seed, epoch_indices, validation_indices
@@ -108,8 +110,10 @@ def _seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def _training_module(method: Any, weights: str, decoder_weights: str | None = None) -> TrainingModule:
-    return build_training_module(method, weights=weights, decoder_weights=decoder_weights)
+def _training_module(method: Any, weights: str, decoder_weights: str | None = None,
+                     precision: NetworkPrecision = NetworkPrecision()) -> TrainingModule:
+    return build_training_module(method, weights=weights, decoder_weights=decoder_weights,
+                                 precision=precision)
 
 
 def _weights_arguments(cfg: Config) -> dict[str, str | None]:
@@ -167,7 +171,12 @@ class _Run:
         """Networks, optimiser, datasets and the step count; the state of a fresh run."""
         cfg, ctx = self.cfg, self.ctx
         _seed_everything(derived_seed("init", cfg.train.seed))  # identical weights on every rank
-        self.module = _training_module(cfg.method, **_weights_arguments(cfg)).to(ctx.device)
+        precision = NetworkPrecision(cfg.train.precision, cfg.train.channels_last)
+        for notice in (kernels.notice(), precision_notice(precision, ctx.device)):
+            if notice:
+                self._say(notice)
+        self.module = _training_module(cfg.method, **_weights_arguments(cfg),
+                                       precision=precision).to(ctx.device)
         self.parameters = [p for net in self.module.nets.values() for p in net.parameters()]
         self.optimizer = adam(self.parameters, lr=learning_rate(cfg.train, 0))
         self.train_set, self.val_set = _datasets(cfg)

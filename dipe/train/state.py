@@ -20,6 +20,7 @@ from typing import Any, Mapping
 import numpy as np
 import torch
 
+from dipe import kernels
 from dipe.config import Config, to_dict
 from dipe.train.result import stored_config
 
@@ -108,9 +109,10 @@ def _training_sources(package: Path) -> list[Path]:
 
 def code_fingerprint(cfg: Config) -> str:
     """SHA-256 of what, besides the configuration, decides what a run computes: the source of
-    :data:`TRAINING_CODE` and, for a synthetic world, its manifest (which hashes the generator's
-    source and settings). A run folder whose fingerprint differs was trained by other code
-    (``train(..., restart_if_changed=True)``)."""
+    :data:`TRAINING_CODE`, for a synthetic world its manifest (which hashes the generator's
+    source and settings) and, where the CPU kernels are not pinned to AVX2, the machine's
+    (``dipe.kernels.identity``: a run resumed under other kernels is another run). A run folder
+    whose fingerprint differs was trained by other code (``train(..., restart_if_changed=True)``)."""
     package = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
     for path in _training_sources(package):
@@ -118,6 +120,9 @@ def code_fingerprint(cfg: Config) -> str:
     manifest = cfg.resolve_path(cfg.data.root) / "synthetic_manifest.json"
     if cfg.data.synthetic and manifest.is_file():
         digest.update(b"world\0" + manifest.read_bytes())
+    machine_kernels = kernels.identity()
+    if machine_kernels is not None:
+        digest.update(b"kernels\0" + machine_kernels.encode())
     return digest.hexdigest()
 
 
@@ -160,5 +165,6 @@ def make_checkpoint(*, epoch: int, step: int, nets: Mapping[str, torch.nn.Module
         "world_size": int(world_size),
     }
     for name, net in nets.items():
-        checkpoint[name] = {k: v.detach().cpu() for k, v in net.state_dict().items()}
+        # contiguous: a channels-last run's checkpoint has the same layout as any other's
+        checkpoint[name] = {k: v.detach().cpu().contiguous() for k, v in net.state_dict().items()}
     return checkpoint

@@ -8,7 +8,8 @@ DistributedDataParallel can wrap it whole (the pose net runs once per source ins
 
 Each maps a collated batch (the item dict of ``dipe.data.build_dataset`` with a batch axis) to an
 ``ObjectiveOutput``. The kind is chosen once, from ``method.supervision``; the step itself holds no
-branch on it.
+branch on it. The networks run through ``precision`` (``dipe.train.precision``: float32 as they
+are, or bfloat16 autocast with float32 outputs); the objective always computes in float32.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import torch
 from torch import nn
 
 from dipe.config import MethodConfig
+from dipe.train.precision import NetworkPrecision
 
 __all__ = ["TrainingModule", "MonoTask", "StereoTask", "SupervisedTask", "TASKS",
            "build_training_module", "to_device"]
@@ -31,12 +33,13 @@ class TrainingModule(nn.Module):
     photometric = True
 
     def __init__(self, method: MethodConfig, depth: nn.Module, pose: nn.Module | None,
-                 objective: Callable[..., Any]):
+                 objective: Callable[..., Any], precision: NetworkPrecision = NetworkPrecision()):
         super().__init__()
         self.method = method
-        self.depth = depth
-        self.pose = pose
+        self.depth = precision.prepare(depth)
+        self.pose = pose if pose is None else precision.prepare(pose)
         self.objective = objective
+        self.precision = precision
 
     @property
     def nets(self) -> dict[str, nn.Module]:
@@ -58,10 +61,11 @@ class MonoTask(TrainingModule):
     """Monocular: ``batch["color"]`` list over scales of (B,F,3,h,w), ``batch["color_aug"]``
     (B,F,3,H,W), ``batch["K"]`` (B,4,4); frames in ``method.frames`` order, 0 first."""
 
-    def __init__(self, method, depth, pose, objective, predict_poses: Callable[..., Any] | None = None):
+    def __init__(self, method, depth, pose, objective, precision: NetworkPrecision = NetworkPrecision(),
+                 predict_poses: Callable[..., Any] | None = None):
         if pose is None:
             raise ValueError("monocular training needs a pose network (build_models gave none)")
-        super().__init__(method, depth, pose, objective)
+        super().__init__(method, depth, pose, objective, precision)
         if predict_poses is None:
             from dipe.nets import predict_poses
         self.predict_poses = predict_poses
@@ -73,9 +77,10 @@ class MonoTask(TrainingModule):
     def forward(self, batch, outlier_enabled=True):
         frame_ids = list(self.method.frames)
         color, color_aug = batch["color"], batch["color_aug"]
-        disparities = self.depth(color_aug[:, 0])
+        disparities = self.precision.run(self.depth, color_aug[:, 0])
         frames = {fid: color_aug[:, i] for i, fid in enumerate(frame_ids)}
-        transforms = self.predict_poses(self.pose, frames, frame_ids, self.method.pose_input)
+        transforms = self.predict_poses(self.precision.wrap(self.pose), frames, frame_ids,
+                                        self.method.pose_input)
         target = [c[:, 0] for c in color]
         sources = {fid: [c[:, i] for c in color] for i, fid in enumerate(frame_ids) if fid != 0}
         return self.objective(target=target, sources=sources, disparities=disparities,
@@ -87,11 +92,11 @@ class StereoTask(TrainingModule):
     """Stereo: the partner view ``batch["stereo_color"]`` (list over scales of (B,3,h,w)) with
     ``batch["stereo_T"]`` (B,4,4), target->partner in metres; no pose network."""
 
-    def __init__(self, method, depth, pose, objective):
+    def __init__(self, method, depth, pose, objective, precision: NetworkPrecision = NetworkPrecision()):
         if list(method.frames) != [0]:
             raise ValueError(f"method.frames = {method.frames}: stereo training uses the target and "
                              "its stereo partner only; set frames: [0]")
-        super().__init__(method, depth, None, objective)
+        super().__init__(method, depth, None, objective, precision)
 
     @property
     def source_names(self) -> list[str]:
@@ -99,7 +104,7 @@ class StereoTask(TrainingModule):
 
     def forward(self, batch, outlier_enabled=True):
         color, color_aug = batch["color"], batch["color_aug"]
-        disparities = self.depth(color_aug[:, 0])
+        disparities = self.precision.run(self.depth, color_aug[:, 0])
         target = [c[:, 0] for c in color]
         return self.objective(target=target, sources={"s": list(batch["stereo_color"])},
                               disparities=disparities, transforms={"s": batch["stereo_T"]},
@@ -112,11 +117,11 @@ class SupervisedTask(TrainingModule):
 
     photometric = False
 
-    def __init__(self, method, depth, pose, objective):
-        super().__init__(method, depth, None, objective)
+    def __init__(self, method, depth, pose, objective, precision: NetworkPrecision = NetworkPrecision()):
+        super().__init__(method, depth, None, objective, precision)
 
     def forward(self, batch, outlier_enabled=True):
-        output = self.depth(batch["color_aug"][:, 0])
+        output = self.precision.run(self.depth, batch["color_aug"][:, 0])
         return self.objective(output, batch["depth_target"])
 
 
@@ -125,8 +130,10 @@ TASKS: dict[str, type[TrainingModule]] = {"mono": MonoTask, "stereo": StereoTask
 
 
 def build_training_module(method: MethodConfig, weights: str = "scratch",
-                          decoder_weights: str | None = None) -> TrainingModule:
-    """Networks (``dipe.nets.build_models``) and objective (``dipe.objective``) for ``method``."""
+                          decoder_weights: str | None = None,
+                          precision: NetworkPrecision = NetworkPrecision()) -> TrainingModule:
+    """Networks (``dipe.nets.build_models``) and objective (``dipe.objective``) for ``method``,
+    the networks run at ``precision``."""
     from dipe import objective as objectives
     from dipe.nets import build_models
 
@@ -135,7 +142,7 @@ def build_training_module(method: MethodConfig, weights: str = "scratch",
         objective = objectives.OrdinalObjective(method)
     else:
         objective = objectives.DiPEObjective(method)
-    return TASKS[method.supervision](method, models.depth, models.pose, objective)
+    return TASKS[method.supervision](method, models.depth, models.pose, objective, precision)
 
 
 def to_device(obj: Any, device: torch.device) -> Any:
