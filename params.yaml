@@ -1,7 +1,7 @@
 # dipe: every knob of the pipeline. Validated by dipe.config (unknown keys and bad values are
 # errors that name the key). Print a resolved variant with `python -m dipe config --variant NAME`.
 
-profile: mini  # smoke | mini | paper
+profile: mini  # smoke | mini | study | traffic_3x | traffic_dense | paper
 
 # A profile may start from another: `base: <profile>` takes that profile's sections and deep-merges
 # its own over them (as a variant's overrides merge over `method`: mappings key by key, a list
@@ -114,11 +114,30 @@ profiles:
       benchmark_scale_images: 60
 
   # The study (study/dvc.yaml, `./run.sh repro --study`): mini's world and shared start, each
-  # run 4x as long (576 steps of batch 4, validated every 24, the rate x0.2 after step 384),
-  # where the default run's 144 steps leave the moving vehicles unlearned
+  # run 16x as long, past the learning horizon (2,304 steps of batch 4, validated every 144 on 240
+  # validation samples, the rate x0.2 after step 1,584), where the default run's 144 steps leave
+  # the moving vehicles unlearned
   study:
     base: mini
-    train: {epochs: 24, lr_milestones: [16]}
+    train: {epochs: 16, steps_per_epoch: 144, lr_milestones: [11], val_max_samples: 240}
+
+  # The dose-response worlds (study.worlds): mini's drives, shared start and the study's length,
+  # more of the traffic moving. traffic_dense is the earlier default world's traffic (dissimilarly
+  # moving vehicles about 8x KITTI's share of the pixels, similarly moving 3x); traffic_3x lies in
+  # between (dissimilarly moving about 3x). `python -m dipe train --profile traffic_dense` trains
+  # there at the study's length.
+  traffic_3x:
+    base: study
+    data: {root: data/synthetic/traffic_3x}
+    synthetic:
+      agents: {similar: 1.4, similar_gap: [14.0, 45.0], oncoming: 0.69, crossing: 0.31, slow: 0.71,
+               jam_probability: 0.12, pedestrians: 4.6, cyclists: 0.77, parked: 8.0}
+  traffic_dense:
+    base: study
+    data: {root: data/synthetic/traffic_dense}
+    synthetic:
+      agents: {similar: 1.5, similar_gap: [9.0, 40.0], oncoming: 2.0, crossing: 1.0, slow: 1.0,
+               jam_probability: 0.2, pedestrians: 4.0, cyclists: 1.0, parked: 8.0}
 
   # The paper's settings on the real datasets (a GPU). Point data.root (or each dataset) at them.
   paper:
@@ -245,6 +264,10 @@ study:
   paired: [baseline2_weighted, dipe]
   seeds: [0, 1, 2, 3, 4]
   single: [dipe_oracle_mask, monodepth2_m, dorn]
+  # the dose-response: the paired contrast on worlds where more of the traffic moves (profiles
+  # based on `study`, each with its own world), at these seeds; their runs <variant>_seed<N> go
+  # to runs/<profile>/, their results to results/study/worlds/<profile>/
+  worlds: {profiles: [traffic_3x, traffic_dense], seeds: [0, 1, 2]}
 
 # What `dvc repro` runs. Every variant above is trained by its own stage `train@<variant>`; each
 # evaluation protocol has one stage per variant listed here (`eval_<protocol>@<variant>`), whose

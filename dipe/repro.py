@@ -4,7 +4,7 @@ DVC runs one stage at a time. A ``mini`` training step (192x64, batch 8) does no
 busy: one training on two threads gave 7.3 samples/s, two trainings on one core each 4.7 samples/s
 apiece, 9.4 together (README, "Performance"). So on a machine with cores to spare this
 
-1. reproduces what every training depends on (``dvc repro pretrain``: the data, the shared start);
+1. reproduces what every training depends on (``dvc repro pretrain``: the data, the shared start; the study adds its worlds' data);
 2. asks DVC once which ``train@<variant>`` and ``eval_<protocol>@<variant>`` stages are stale
    (``dvc status --json``: a stage whose dependencies, outputs, parameters or command differ from
    ``dvc.lock``, or whose outputs are missing) and adds those downstream of a stale one in DVC's
@@ -54,7 +54,7 @@ LANES_RECORD = LOG_DIR / "lanes.json"
 (not written when no lane stage was stale)."""
 REPRO_RECORD = LOG_DIR / "repro.json"
 """The last ``python -m dipe repro`` of each pipeline: when it started, its wall seconds in all and
-per phase (``inputs``: ``dvc repro pretrain``; ``lanes``; ``rest``), its exit code."""
+per phase (``inputs``: ``dvc repro`` of the pipeline's inputs; ``lanes``; ``rest``), its exit code."""
 STAGE_TIMES = LOG_DIR / "stages.json"
 """Each stage that ``dvc repro`` ran outside the lanes (the data, the shared start, the notebooks):
 when DVC said it was running it (UTC, ISO 8601) and the wall seconds until the next stage or the
@@ -107,17 +107,20 @@ def lane_cores(cores: Sequence[int], jobs: int) -> list[list[int]]:
 
 @dataclass(frozen=True)
 class Pipeline:
-    """One of the repository's DVC pipelines: its ``dvc.yaml``, and the prefixes of its training
-    and evaluation stages as ``dvc stage list --name-only`` names them."""
+    """One of the repository's DVC pipelines: its ``dvc.yaml``, the prefixes of its training
+    and evaluation stages as ``dvc stage list --name-only`` names them, and the stages that make
+    the trainings' inputs (reproduced first, by one ``dvc repro``)."""
 
     file: str
     train_prefix: str
     eval_prefix: str
+    inputs: tuple[str, ...] = ("pretrain",)
 
 
 PIPELINES = {
     "default": Pipeline("dvc.yaml", "train", "eval_"),  # train@<variant>, train_seed@<variant>-<seed>
-    "study": Pipeline("study/dvc.yaml", "study/dvc.yaml:study_train", "study/dvc.yaml:study_eval"),
+    "study": Pipeline("study/dvc.yaml", "study/dvc.yaml:study_train", "study/dvc.yaml:study_eval",
+                      ("pretrain", "study/dvc.yaml:study_world_data")),  # + the dose-response's worlds
 }
 """``python -m dipe repro`` runs the default pipeline; ``--study`` the study (``study/dvc.yaml``)."""
 
@@ -150,13 +153,16 @@ pairs: a study cut short (it spans sessions) has whole pairs and its ceiling fir
 
 def study_training_order(stages: Sequence[str], study: Any) -> list[str]:
     """The study's training stages (``...study_train@<variant>-<seed>``,
-    ``...study_train_single@<variant>``) in the order they should train: the pairs of the first
-    :data:`STUDY_FIRST_SEEDS` seeds (ablation, then method, seed by seed), the single rows, the
-    remaining pairs; other stages keep their place at the end."""
+    ``...study_train_single@<variant>``, ``...study_train_world@<world>-<variant>-<seed>``) in the
+    order they should train: the pairs of the first :data:`STUDY_FIRST_SEEDS` seeds (ablation,
+    then method, seed by seed), the single rows, the remaining pairs, then the dose-response's
+    pairs seed by seed, world by world; other stages keep their place at the end."""
     pairs = [(seed, variant) for seed in study.seeds for variant in (study.ablation, study.method)]
     first, rest = pairs[:2 * STUDY_FIRST_SEEDS], pairs[2 * STUDY_FIRST_SEEDS:]
     wanted = ([f"study_train@{v}-{s}" for s, v in first] + [f"study_train_single@{v}" for v in study.single]
-              + [f"study_train@{v}-{s}" for s, v in rest])
+              + [f"study_train@{v}-{s}" for s, v in rest]
+              + [f"study_train_world@{w}-{v}-{s}" for s in study.world_seeds for w in study.worlds
+                 for v in (study.ablation, study.method)])
     by_name = {stage.split(":")[-1]: stage for stage in stages}
     order = [by_name[name] for name in wanted if name in by_name]
     return order + [stage for stage in stages if stage not in order]
@@ -442,8 +448,8 @@ def _reproduce(args: argparse.Namespace, pipeline: Pipeline, phases: dict[str, f
         print(f"error: --jobs {jobs}: {err}", file=sys.stderr)
         return 2
 
-    print("repro: the trainings' inputs (dvc repro pretrain)", flush=True)
-    if _timed(phases, "inputs", lambda: run_dvc_timed(_dvc("repro", *options, "pretrain"), STAGE_TIMES)):
+    print(f"repro: the trainings' inputs (dvc repro {' '.join(pipeline.inputs)})", flush=True)
+    if _timed(phases, "inputs", lambda: run_dvc_timed(_dvc("repro", *options, *pipeline.inputs), STAGE_TIMES)):
         return 1
     listed = subprocess.run(_dvc("stage", "list", "--name-only", pipeline.file), capture_output=True, text=True)
     if listed.returncode:

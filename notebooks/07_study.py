@@ -14,8 +14,8 @@
 # The paper's claim (Sec. III-A, Table IV): masking the photometric outliers makes the networks
 # learn moving objects better, most of all those moving toward the camera (dissimilar: abs rel
 # 0.190 → 0.174 on KITTI). At the default run's length no row has learned the vehicles yet, so
-# this pipeline (`study/dvc.yaml`, `./run.sh repro --study`) trains each run 4× as long, DiPE
-# and DiPE w/o outlier masking at several seeds. A seed's two runs start from the same weights
+# this pipeline (`study/dvc.yaml`, `./run.sh repro --study`) trains each run 16× as long, past the
+# learning horizon measured on this world, DiPE and DiPE w/o outlier masking at several seeds. A seed's two runs start from the same weights
 # and see the same data in the same order, so their difference is the effect with the seed's
 # luck taken out. Beside them: the oracle mask (the truth's moving and hidden pixels left out: the
 # best any mask can do on this world), Monodepth2-M and the depth-supervised DORN-style row.
@@ -135,6 +135,98 @@ for region in ("dissimilar", "dynamic", "background"):
                     if row[f"{region}/abs_rel"][0] is not None)
     if ranked:
         print(f"{region} abs rel, best first: " + "; ".join(f"{labels[v]} {mean:.3f}" for mean, v in ranked))
+
+# %% [markdown]
+# ## How the answer depends on the traffic: the dose-response
+#
+# The paper's argument is about a few oncoming vehicles misleading a network that learns vehicles
+# from all the others. mini's world holds KITTI's traffic (each motion pattern's share of the pixels
+# within 1.5× of KITTI's); `study.worlds` repeats the paired contrast, at the same length and from
+# the same shared start, on worlds whose traffic moves more: `traffic_3x` (dissimilarly moving
+# vehicles about 3× KITTI's share) and `traffic_dense` (the earlier default world's traffic, about
+# 8×). Their traffic beside KITTI's:
+
+# %%
+import json
+
+from dipe.report import dose
+from dipe.report.traffic import traffic_markdown
+
+def traffic_of(path):
+    return json.loads(path.read_text())["traffic"] if path.is_file() else None
+
+world_dirs = {world: source / "worlds" / world for world in plan.worlds}
+traffic = {"mini": traffic_of(root / "results" / "metrics" / "data" / "mini.json")}
+traffic.update({world: traffic_of(folder / "metrics" / "data" / f"{world}.json")
+                for world, folder in world_dirs.items()})
+known = {name: record for name, record in traffic.items() if record is not None}
+if known:
+    show_markdown(traffic_markdown(known))
+missing_worlds = [name for name, record in traffic.items() if record is None]
+if missing_worlds:
+    print("no traffic record yet for " + ", ".join(missing_worlds))
+
+# %% [markdown]
+# DiPE − DiPE w/o outlier masking per world (mini: the study's seeds above; the others:
+# `study.worlds.seeds`), over the seeds whose two runs both learned, against the world's moving
+# share of the training pixels:
+
+# %%
+world_results = {"mini": (paired, learned_seeds)}
+world_runs = {"mini": {v: [load_config(r, "study", params_path=root / "params.yaml").run_dir
+                           for r in runs if r not in failed]
+                       for v, runs in plan.groups().items() if v in (plan.ablation, plan.method)}}
+for world, folder in world_dirs.items():
+    runs = [r for group in plan.world_groups().values() for r in group]
+    found = report.load_study(folder, runs)
+    evaluated = [run for run, entry in found.items() if entry["eigen"] and entry["regions"]]
+    dirs = {run: load_config(run, world, params_path=root / "params.yaml").run_dir for run in runs}
+    world_failed = [run for run in evaluated if check_run(run, dirs[run]).failed]
+    ok_seeds = [seed for seed in plan.world_seeds
+                if all(report.run_name(v, seed) in evaluated and report.run_name(v, seed) not in world_failed
+                       for v in (plan.ablation, plan.method))]
+    print(f"{world}: {len(evaluated)} of {len(runs)} runs evaluated; failed to train: "
+          + (", ".join(world_failed) or "none"))
+    world_results[world] = (report.paired_differences(found, plan.method, plan.ablation, ok_seeds), ok_seeds)
+    world_runs[world] = {v: [dirs[r] for r in group if r in evaluated and r not in world_failed]
+                         for v, group in plan.world_groups().items()}
+dose_input = [(world, dose.world_shares(known[world]), result[0])
+              for world, result in world_results.items() if world in known and result[1]]
+dose_rows = dose.dose_rows(dose_input)
+if dose_rows:
+    dose_table = dose.dose_markdown(dose_rows)
+    atomic_write_text(target / "tables" / "study_dose.md", dose_table)
+    atomic_write_text(target / "tables" / "study_dose.csv", dose.dose_csv(dose_rows))
+    show_markdown(dose_table)
+    show_image(save_figure(dose.dose_figure(dose_rows), target / "figures" / "study_dose.png"))
+else:
+    print("no world has paired runs evaluated yet")
+
+# %% [markdown]
+# The vehicles' validation bias over the training steps, per world and row (mean over its seeds
+# that learned): does the ablation ever put the oncoming (dissimilarly moving) vehicles too near,
+# as the paper's Fig. 1 shows on KITTI?
+
+# %%
+curve_worlds = {world: rows for world, rows in world_runs.items() if any(rows.values())}
+if curve_worlds:
+    figure = dose.bias_curves_figure(curve_worlds, labels)
+    show_image(save_figure(figure, target / "figures" / "study_bias_curves.png"))
+    for world, rows in curve_worlds.items():
+        for row, dirs in rows.items():
+            curve = dose.mean_curves(dirs, "val/dissimilar/bias")
+            if curve:
+                lowest = min(curve, key=lambda point: point[1])
+                print(f"{world}, {labels.get(row, row)}: dissimilarly moving vehicles' validation bias "
+                      f"lowest {lowest[1]:+.3f} at step {lowest[0]}, {curve[-1][1]:+.3f} at the end"
+                      + (" (too near)" if lowest[1] < -0.10 else ""))
+
+# %% [markdown]
+# ## What this world says
+
+# %%
+print(dose.summary_sentences(dose_rows, curve_worlds, labels) if dose_rows else
+      "The dose-response has no paired runs yet.")
 
 # %% [markdown]
 # ## The claims this study tests

@@ -80,17 +80,26 @@ def test_rows_and_files(tmp_path):
 
 
 def _params(**study):
-    return {"variants": {"a": {}, "b": {}, "c": {}}, "study": study}
+    return {"variants": {"a": {}, "b": {}, "c": {}}, "profiles": {"study": {}, "dense": {}}, "study": study}
 
 
 def test_the_study_block_is_checked():
     study = study_runs(_params(paired=["a", "b"], seeds=[0, 2], single=["c"]))
     assert study.runs == ["a_seed0", "b_seed0", "a_seed2", "b_seed2", "c_seed0"]
     assert study.groups() == {"a": ["a_seed0", "a_seed2"], "b": ["b_seed0", "b_seed2"], "c": ["c_seed0"]}
+    assert study.worlds == () and study.world_groups() == {"a": [], "b": []}
+    worlds = study_runs(_params(paired=["a", "b"], seeds=[0], worlds={"profiles": ["dense"], "seeds": [1, 2]}))
+    assert worlds.worlds == ("dense",) and worlds.world_groups() == {"a": ["a_seed1", "a_seed2"], "b": ["b_seed1", "b_seed2"]}
     for bad, match in (({"paired": ["a"], "seeds": [0]}, "study.paired: expected"),
                        ({"paired": ["a", "x"], "seeds": [0]}, "study.paired: unknown variant 'x'"),
                        ({"paired": ["a", "b"], "seeds": [0, 0]}, "study.seeds: expected a list of distinct"),
                        ({"paired": ["a", "b"], "seeds": [0], "single": ["a"]}, "listed twice"),
-                       ({"paired": ["a", "b"], "seeds": [0], "sead": 1}, "unknown key 'sead' in study")):
+                       ({"paired": ["a", "b"], "seeds": [0], "sead": 1}, "unknown key 'sead' in study"),
+                       ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profiles": ["dens"], "seeds": [0]}},
+                        "study.worlds.profiles: unknown profile 'dens'.*dense"),
+                       ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profiles": ["dense"]}},
+                        "study.worlds.seeds: expected a list"),
+                       ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profile": ["dense"]}},
+                        r"study.worlds: expected \{profiles")):
         with pytest.raises(ConfigError, match=match):
             study_runs(_params(**bad))

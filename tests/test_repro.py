@@ -234,9 +234,14 @@ def test_the_study_trains_whole_pairs_and_its_ceiling_first():
     from dipe.config import study_runs
     from dipe.repro import study_training_order
 
-    study = study_runs({"variants": {"abl": {}, "dipe": {}, "oracle": {}},
-                        "study": {"paired": ["abl", "dipe"], "seeds": [0, 1, 2, 3], "single": ["oracle"]}})
-    listed = [f"study/dvc.yaml:study_train@{v}-{s}" for v in ("abl", "dipe") for s in range(4)]
+    study = study_runs({"variants": {"abl": {}, "dipe": {}, "oracle": {}}, "profiles": {"w1": {}, "w2": {}},
+                        "study": {"paired": ["abl", "dipe"], "seeds": [0, 1, 2, 3], "single": ["oracle"],
+                                  "worlds": {"profiles": ["w1", "w2"], "seeds": [0, 1]}}})
+    listed = [f"study/dvc.yaml:study_train_world@{w}-{v}-{s}" for w in ("w1", "w2") for v in ("abl", "dipe")
+              for s in range(2)]
+    listed += [f"study/dvc.yaml:study_train@{v}-{s}" for v in ("abl", "dipe") for s in range(4)]
     listed.append("study/dvc.yaml:study_train_single@oracle")
     names = [s.split("@")[1] for s in study_training_order(listed, study)]
-    assert names == ["abl-0", "dipe-0", "abl-1", "dipe-1", "abl-2", "dipe-2", "oracle", "abl-3", "dipe-3"]
+    assert names == ["abl-0", "dipe-0", "abl-1", "dipe-1", "abl-2", "dipe-2", "oracle", "abl-3", "dipe-3",
+                     "w1-abl-0", "w1-dipe-0", "w2-abl-0", "w2-dipe-0", "w1-abl-1", "w1-dipe-1",
+                     "w2-abl-1", "w2-dipe-1"]

@@ -4,7 +4,9 @@
 masking, DiPE); each is trained at every seed of ``study.seeds`` as ``<variant>_seed<N>``
 (:mod:`dipe.config.seeds`), and a seed's two runs share initial weights and data order, so their
 difference is paired. ``study.single`` rows are trained at seed 0 (the oracle mask, references).
-The runs train under the profile ``study`` (``study/dvc.yaml``). Errors name the key and value.
+The runs train under the profile ``study`` (``study/dvc.yaml``). ``study.worlds`` (optional): the
+same pair at ``worlds.seeds`` on each of ``worlds.profiles``, profiles with worlds of their own
+(the dose-response). Errors name the key and value.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from dipe.config.errors import ConfigError, suggest
 
 __all__ = ["STUDY_KEYS", "Study", "study_runs"]
 
-STUDY_KEYS = ("paired", "seeds", "single")
+STUDY_KEYS = ("paired", "seeds", "single", "worlds")
 """The keys of ``study``."""
 
 
@@ -29,6 +31,8 @@ class Study:
     method: str
     seeds: tuple[int, ...]
     single: tuple[str, ...]
+    worlds: tuple[str, ...] = ()  # the dose-response's profiles
+    world_seeds: tuple[int, ...] = ()
 
     @property
     def runs(self) -> list[str]:
@@ -40,6 +44,10 @@ class Study:
         out = {v: [f"{v}_seed{s}" for s in self.seeds] for v in (self.ablation, self.method)}
         out.update({v: [f"{v}_seed0"] for v in self.single})
         return out
+
+    def world_groups(self) -> dict[str, list[str]]:
+        """The ablation and the method -> their runs on each world (at ``world_seeds``)."""
+        return {v: [f"{v}_seed{s}" for s in self.world_seeds] for v in (self.ablation, self.method)}
 
 
 def study_runs(params: Mapping[str, Any]) -> Study | None:
@@ -66,9 +74,25 @@ def study_runs(params: Mapping[str, Any]) -> Study | None:
     names = [*paired, *single]
     if len(set(names)) != len(names):
         raise ConfigError(f"study: a variant is listed twice in paired + single: {names}")
-    seeds = block.get("seeds")
+    seeds = _seeds(block.get("seeds"), "study.seeds")
+    worlds = block.get("worlds") or {}
+    if not isinstance(worlds, Mapping) or set(worlds) - {"profiles", "seeds"}:
+        raise ConfigError(f"study.worlds: expected {{profiles: [...], seeds: [...]}}, got {worlds!r}")
+    profiles = worlds.get("profiles") or []
+    known_profiles = list((params.get("profiles") or {}).keys())
+    if not isinstance(profiles, list) or len(set(profiles)) != len(profiles):
+        raise ConfigError(f"study.worlds.profiles: expected a list of distinct profile names, got {profiles!r}")
+    for name in profiles:
+        if name not in known_profiles:
+            raise ConfigError(f"study.worlds.profiles: unknown profile {name!r}" + suggest(str(name), known_profiles))
+    world_seeds = _seeds(worlds.get("seeds"), "study.worlds.seeds") if profiles else ()
+    return Study(ablation=paired[0], method=paired[1], seeds=seeds, single=tuple(single),
+                 worlds=tuple(profiles), world_seeds=world_seeds)
+
+
+def _seeds(seeds: Any, where: str) -> tuple[int, ...]:
     if (not isinstance(seeds, list) or not seeds
             or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
             or len(set(seeds)) != len(seeds)):
-        raise ConfigError(f"study.seeds: expected a list of distinct seeds (integers >= 0), got {seeds!r}")
-    return Study(ablation=paired[0], method=paired[1], seeds=tuple(seeds), single=tuple(single))
+        raise ConfigError(f"{where}: expected a list of distinct seeds (integers >= 0), got {seeds!r}")
+    return tuple(seeds)
