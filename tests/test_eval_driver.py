@@ -139,6 +139,32 @@ def test_stereo_and_depth_models_are_not_scaled(world, out):
         assert result["depth_scale_factor"] == (5.4 if variant == "monodepth2_s" else 1.0)
 
 
+def test_predict_gives_the_depth_the_evaluator_scores(world, out):
+    """What `python -m dipe predict` calls metric depth is the evaluator's: on each test frame the
+    median ratio of the predictor's depth to the ground truth equals that of the depth the Eigen
+    protocol scores (the network's depth x the stereo factor 5.4, no median scaling), for the
+    stereo and the depth-supervised models."""
+    from dipe.evaluate.eigen import depth_scale_factor, resize_prediction, valid_mask
+    from dipe.evaluate.predict import load_variant, predict_depths
+    from dipe.predict import load_predictor
+
+    for variant in ("monodepth2_s", "dorn"):
+        cfg = _cfg(variant, world, out, "evaluate.bootstrap_samples=0")
+        path = _checkpoint(cfg)
+        predictor = load_predictor(path, device="cpu")
+        assert predictor.scale == "metric"
+        factor = depth_scale_factor(cfg.method.supervision, cfg.method.stereo_baseline)
+        assert predictor.depth_factor == factor == (5.4 if variant == "monodepth2_s" else 1.0)
+        loaded = load_variant(cfg)
+        for sample in list(eval_samples(cfg, "eigen"))[:2]:
+            mask = valid_mask(sample.depth_gt, 1e-3, 80.0, True)
+            gt = sample.depth_gt[mask]
+            scored = resize_prediction(predict_depths(loaded.depth, [sample.image], loaded.height,
+                                                      loaded.width)[0], sample.depth_gt.shape) * factor
+            given = predictor.depth([sample.image])[0]
+            assert np.median(given[mask] / gt) == pytest.approx(np.median(scored[mask] / gt), rel=1e-4)
+
+
 def test_stereo_depth_is_multiplied_by_5_4_before_the_clamp(world, out):
     """Monodepth2's evaluate_depth.py: stereo predictions x STEREO_SCALE_FACTOR = 5.4, no median
     scaling; recomputed here from the same predictions times 5.4 through the bare protocol, and

@@ -206,6 +206,10 @@ class TrainConfig:
     # pretrain.head: decoder (<paths.runs>/<profile>/pretrain/decoder.pt)
     decoder_weights: Optional[str] = None
     outlier_warmup_steps: int = setting(0, **bounds(0))  # steps before the outlier mask switches on
+    # the untrained depth network's depth, in its units (dipe.nets.DepthNet.start_at_depth): None
+    # keeps PyTorch's default head biases, a depth near 0.2 everywhere (the authors'); a stereo row
+    # trained from scratch needs a depth its fixed baseline can warp (README's mini section)
+    initial_depth: Optional[float] = setting(None, **bounds(0, lo_open=True))
     # linear learning-rate warm-up over the first N optimisation steps (0: none, the authors'
     # code); step k (0-based) uses learning_rate(epoch) * (k + 1) / N
     lr_warmup_steps: int = setting(0, **bounds(0))

@@ -25,6 +25,7 @@ import numpy as np
 
 from dipe.evaluate.bootstrap import bootstrap_intervals
 from dipe.metrics import DEPTH_METRICS, depth_errors_array
+from dipe.nets.units import STEREO_SCALE_FACTOR, depth_scale_factor  # re-exported
 
 __all__ = [
     "EIGEN_CROP",
@@ -59,20 +60,6 @@ def scaling_for(supervision: str) -> Scaling:
     if supervision in ("stereo", "depth"):
         return "none"
     raise ValueError(f"method.supervision = {supervision!r}: expected mono, stereo or depth")
-
-
-STEREO_SCALE_FACTOR = 5.4
-"""Monodepth2's evaluate_depth.py: stereo models trained with baseline 0.1 have their depth
-multiplied by 5.4 (KITTI's 0.54 m / 0.1; the synthetic KITTI rig has the same 0.54 m baseline),
-after the ground-truth mask and before the clamp, with median scaling off."""
-
-
-def depth_scale_factor(supervision: str, stereo_baseline: str = "monodepth2") -> float:
-    """The fixed factor a model's predicted depth is multiplied by before any protocol: 5.4 for
-    stereo trained with Monodepth2's 0.1 baseline (``method.stereo_baseline: monodepth2``), else 1."""
-    if supervision == "stereo" and stereo_baseline == "monodepth2":
-        return STEREO_SCALE_FACTOR
-    return 1.0
 
 
 def eigen_crop(height: int, width: int) -> tuple[slice, slice]:

@@ -3,7 +3,7 @@
 :class:`DepthOutput`: (B,3,H,W) RGB in [0,1] -> depth (B,1,H,W): the scale-0 sigmoid disparity
 mapped to depth in [min_depth, max_depth] (``dipe.geometry.disp_to_depth``, through the depth
 network's own ``predict_depth``; the ordinal model's decoded depth), times the checkpoint's factor
-(5.4 for the authors' stereo models, else 1). The encoder normalises its input itself, so the
+(5.4 for stereo models trained with Monodepth2's 0.1 baseline, else 1: dipe.nets.units). The encoder normalises its input itself, so the
 model takes raw RGB / 255.
 
 :class:`PoseOutput`: (B,3N,H,W), N frames stacked on the channel axis -> axis-angle (B,m,3),

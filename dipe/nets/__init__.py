@@ -74,9 +74,10 @@ def _encoder(num_layers: int, num_input_images: int, state, source: str) -> Resn
 
 
 def build_models(method: "MethodConfig", weights: str = "scratch",
-                 decoder_weights: Optional[str] = None) -> Models:
-    """The depth (and pose) networks of ``method`` with encoders initialised from ``weights`` and
-    the depth decoder's levels from ``decoder_weights`` (see module)."""
+                 decoder_weights: Optional[str] = None, initial_depth: Optional[float] = None) -> Models:
+    """The depth (and pose) networks of ``method`` with encoders initialised from ``weights``, the
+    depth decoder's levels from ``decoder_weights`` (see module) and, where ``initial_depth`` is
+    given, its disparity heads' biases set to start at that depth (``DepthNet.start_at_depth``)."""
     layers = int(method.encoder_layers)
     state = encoder_state_dict(weights, layers)
     source = weights if weights not in ("scratch", "imagenet") else f"{weights} ResNet-{layers}"
@@ -90,6 +91,11 @@ def build_models(method: "MethodConfig", weights: str = "scratch",
     decoder_state = decoder_state_dict(decoder_weights)
     if decoder_state is not None:
         depth.decoder.load_stages(decoder_state, source=str(decoder_weights))
+    if initial_depth is not None:
+        if not isinstance(depth, DepthNet):
+            raise ValueError("train.initial_depth sets the disparity heads' start; the depth-supervised "
+                             "(ordinal) network has none: leave it unset for supervision: depth")
+        depth.start_at_depth(initial_depth)
     pose = None
     if method.supervision == "mono":
         n_in, n_out = pose_frame_counts(method.frames, method.pose_input)

@@ -10,6 +10,8 @@ convolution with reflection padding, then a sigmoid) gives the disparity at that
 
 from __future__ import annotations
 
+import math
+
 from typing import Mapping, Sequence
 
 import torch
@@ -128,6 +130,20 @@ class DepthNet(nn.Module):
         """(B,3,H,W) -> (B,1,H,W) depth in [min_depth, max_depth] from the scale-0 disparity."""
         disp = self.forward(image)[0]
         return geometry.disp_to_depth(disp, self.min_depth, self.max_depth)[1]
+
+    def start_at_depth(self, depth: float) -> None:
+        """Set the disparity heads' biases so that where a head's convolution gives 0 the depth is
+        ``depth`` (in [min_depth, max_depth]): the untrained network's depth, about ``depth``
+        everywhere (PyTorch's default biases give a sigmoid near 0.5, a depth near
+        2 / (1/min_depth + 1/max_depth), 0.2 for the defaults)."""
+        if not self.min_depth < depth < self.max_depth:
+            raise ValueError(f"initial depth {depth}: must lie between min_depth {self.min_depth} and "
+                             f"max_depth {self.max_depth}")
+        low, high = 1.0 / self.max_depth, 1.0 / self.min_depth
+        sigma = (1.0 / depth - low) / (high - low)
+        with torch.no_grad():
+            for head in self.decoder.heads:
+                head.conv.bias.fill_(math.log(sigma / (1.0 - sigma)))
 
 
 class OrdinalDepthNet(nn.Module):

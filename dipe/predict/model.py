@@ -9,9 +9,11 @@
   (``dipe.nets.load_authors_checkpoint``), at the resolution stored in ``encoder.pth``.
 
 Scale: stereo- and depth-supervised networks predict metric depth; a monocular one only relative
-depth (an unknown scale per video). The authors' stereo models were trained with a 0.1 baseline
-and predict metres after a factor of 5.4 (KITTI's 0.54 m baseline / 0.1, as their evaluation
-scales them); that factor is applied and recorded.
+depth (an unknown scale per video). Stereo models trained with Monodepth2's 0.1 baseline (the
+authors' and this project's ``method.stereo_baseline: monodepth2``) predict metres after a factor
+of 5.4 (KITTI's 0.54 m baseline / 0.1), the factor the evaluation applies
+(``dipe.nets.units.depth_scale_factor``); it is applied and recorded, so a prediction in metres is
+the depth the tables score.
 """
 
 from __future__ import annotations
@@ -27,10 +29,7 @@ import torch.nn.functional as F
 
 from dipe.errors import DipeInputError
 
-__all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "prepare_batch", "depth_at_sizes",
-           "AUTHORS_STEREO_SCALE"]
-
-AUTHORS_STEREO_SCALE = 5.4  # KITTI baseline 0.54 m / the 0.1 the authors' stereo training assumes
+__all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "prepare_batch", "depth_at_sizes"]
 
 
 class CheckpointError(DipeInputError):
@@ -129,6 +128,7 @@ def _method(config: dict, path: Path) -> Any:
 def _load_ours(path: Path, device: torch.device) -> Predictor:
     from dipe.io import load_checkpoint
     from dipe.nets import build_models
+    from dipe.nets.units import depth_scale_factor, is_metric
 
     try:
         ckpt = load_checkpoint(path)
@@ -144,17 +144,18 @@ def _load_ours(path: Path, device: torch.device) -> Predictor:
     except RuntimeError as err:
         raise CheckpointError(f"{path}: the depth weights do not fit config.method: {err}") from None
     train = ckpt["config"].get("train") or {}
-    scale = "metric" if method.supervision in ("stereo", "depth") else "relative"
+    scale = "metric" if is_metric(method.supervision) else "relative"
     info = {"checkpoint": str(path), "layout": "dipe", "supervision": method.supervision,
             "variant": ckpt["config"].get("variant"), "profile": ckpt["config"].get("profile"),
             "epoch": int(ckpt.get("epoch", 0)), "step": int(ckpt.get("step", 0))}
     return Predictor(net.to(device).eval(), int(train["height"]), int(train["width"]), device, scale,
-                     1.0, info)
+                     depth_scale_factor(method.supervision, method.stereo_baseline), info)
 
 
 def _load_authors(folder: Path, device: torch.device, height: int | None, width: int | None) -> Predictor:
     from dipe.io import load_checkpoint
     from dipe.nets import load_authors_checkpoint
+    from dipe.nets.units import STEREO_SCALE_FACTOR
 
     models = load_authors_checkpoint(folder)
     stereo = bool(load_checkpoint(folder / "encoder.pth").get("use_stereo", False))
@@ -166,7 +167,7 @@ def _load_authors(folder: Path, device: torch.device, height: int | None, width:
     info = {"checkpoint": str(folder), "layout": "authors (Monodepth2)",
             "supervision": "stereo" if stereo else "mono"}
     return Predictor(models.depth.to(device).eval(), int(height), int(width), device,
-                     "metric" if stereo else "relative", AUTHORS_STEREO_SCALE if stereo else 1.0, info)
+                     "metric" if stereo else "relative", STEREO_SCALE_FACTOR if stereo else 1.0, info)
 
 
 def load_predictor(path: str | Path, device: str | torch.device | None = None,

@@ -111,9 +111,10 @@ def _seed_everything(seed: int) -> None:
 
 
 def _training_module(method: Any, weights: str, decoder_weights: str | None = None,
-                     precision: NetworkPrecision = NetworkPrecision()) -> TrainingModule:
+                     precision: NetworkPrecision = NetworkPrecision(),
+                     initial_depth: float | None = None) -> TrainingModule:
     return build_training_module(method, weights=weights, decoder_weights=decoder_weights,
-                                 precision=precision)
+                                 precision=precision, initial_depth=initial_depth)
 
 
 def _weights_arguments(cfg: Config) -> dict[str, str | None]:
@@ -175,8 +176,8 @@ class _Run:
         for notice in (kernels.notice(), precision_notice(precision, ctx.device)):
             if notice:
                 self._say(notice)
-        self.module = _training_module(cfg.method, **_weights_arguments(cfg),
-                                       precision=precision).to(ctx.device)
+        self.module = _training_module(cfg.method, **_weights_arguments(cfg), precision=precision,
+                                       initial_depth=cfg.train.initial_depth).to(ctx.device)
         self.parameters = [p for net in self.module.nets.values() for p in net.parameters()]
         self.optimizer = adam(self.parameters, lr=learning_rate(cfg.train, 0))
         self.train_set, self.val_set = _datasets(cfg)

@@ -131,13 +131,14 @@ TASKS: dict[str, type[TrainingModule]] = {"mono": MonoTask, "stereo": StereoTask
 
 def build_training_module(method: MethodConfig, weights: str = "scratch",
                           decoder_weights: str | None = None,
-                          precision: NetworkPrecision = NetworkPrecision()) -> TrainingModule:
-    """Networks (``dipe.nets.build_models``) and objective (``dipe.objective``) for ``method``,
-    the networks run at ``precision``."""
+                          precision: NetworkPrecision = NetworkPrecision(),
+                          initial_depth: float | None = None) -> TrainingModule:
+    """Networks (``dipe.nets.build_models``, starting at ``initial_depth`` where given) and
+    objective (``dipe.objective``) for ``method``, the networks run at ``precision``."""
     from dipe import objective as objectives
     from dipe.nets import build_models
 
-    models = build_models(method, weights=weights, decoder_weights=decoder_weights)
+    models = build_models(method, weights=weights, decoder_weights=decoder_weights, initial_depth=initial_depth)
     if method.supervision == "depth":
         objective = objectives.OrdinalObjective(method)
     else:
