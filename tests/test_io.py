@@ -62,3 +62,19 @@ def test_truncated_checkpoint_is_a_one_line_input_error_with_the_remedy(tmp_path
     assert message.endswith("python -m dipe train --variant V --restart")
     with pytest.raises(CheckpointError, match=r"; do this$"):
         load_checkpoint(path, remedy="do this")
+
+
+def test_atomic_writes_keep_the_umasks_mode(tmp_path):
+    import os
+    import stat
+
+    from dipe.io import atomic_write_text
+
+    old = os.umask(0o022)
+    try:
+        path = atomic_write_text(tmp_path / "a.txt", "x")
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644
+        os.umask(0o077)
+        assert stat.S_IMODE(atomic_write_text(tmp_path / "b.txt", "y").stat().st_mode) == 0o600
+    finally:
+        os.umask(old)

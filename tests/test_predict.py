@@ -71,6 +71,14 @@ def test_smoke_frames_give_files_of_their_size(tmp_path, smoke_frames):
     predictor = load_predictor(path, "cpu")
     summary = predict_to_folder(predictor, [smoke_frames[0].parent], tmp_path / "out", progress=False)
     assert len(summary.written) == len(list(smoke_frames[0].parent.iterdir())) and not summary.failed
+    meta = json.loads((tmp_path / "out" / "predict.json").read_text())
+    # relative depth: the PNG's scale puts 4x the first batch's largest depth at 65535, rounded
+    # down to 3 significant digits
+    scale = meta["depth_png_scale"]
+    batch = sorted((tmp_path / "out" / "data").glob("*_depth.npy"))[:summary.batch_size]
+    first = max(float(np.load(f).max()) for f in batch)
+    assert 0.99 * 65535 / (4 * first) <= scale <= 65535 / (4 * first) and meta["depth_png_capped_pixels"] == 0
+    assert meta["depth_png"] == f"uint16, depth x {scale:g}, 0 = none"
     for frame in smoke_frames:
         image = read_rgb(frame)
         base = tmp_path / "out" / "data" / frame.stem
@@ -78,7 +86,9 @@ def test_smoke_frames_give_files_of_their_size(tmp_path, smoke_frames):
         assert depth.shape == image.shape[:2] and depth.dtype == np.float32  # 80x256, not 64x128
         png = cv2.imread(f"{base}_depth.png", cv2.IMREAD_UNCHANGED)
         assert png.dtype == np.uint16 and png.shape == depth.shape
-        np.testing.assert_allclose(png / 256.0, depth, atol=0.5 / 256 + 1e-6)
+        np.testing.assert_allclose(png / scale, depth, atol=0.5 / scale + 1e-6)
+        # the range is used: KITTI's x 256 would give this untrained net's 0.20-0.21 four levels
+        assert len(np.unique(png)) > 50 * len(np.unique(np.round(depth * 256)))
         colour = cv2.imread(f"{base}_disp.png")
         assert colour.shape == (*image.shape[:2], 3)
         # resized back: area-averaging the full-size disparity to the network size gives the
@@ -86,7 +96,6 @@ def test_smoke_frames_give_files_of_their_size(tmp_path, smoke_frames):
         small = cv2.resize(1.0 / depth, (128, 64), interpolation=cv2.INTER_AREA)
         lib = 1.0 / library_depth(models.depth, image)
         assert np.median(np.abs(small - lib) / lib) < 0.02
-    meta = json.loads((tmp_path / "out" / "predict.json").read_text())
     assert meta["scale"] == "relative" and meta["layout"] == "dipe" and meta["network_input"] == {"height": 64, "width": 128}
 
 
@@ -214,3 +223,12 @@ def test_predict_with_out_returns_the_written_depths_in_input_order(tmp_path):
     (tmp_path / "photos" / "readme.txt").write_text("x")
     with pytest.warns(UserWarning, match="ignored 1 file.*readme.txt"):
         assert len(dipe.predict(tmp_path / "photos", path, device="cpu")) == 1
+
+
+def test_png_depth_scale_metric_is_kittis_and_relative_uses_the_range():
+    from dipe.predict.run import PNG_DEPTH_SCALE, png_depth_scale
+
+    assert png_depth_scale("metric", [np.full((2, 2), 40.0)]) == PNG_DEPTH_SCALE == 256.0
+    assert png_depth_scale("relative", [np.array([[0.2, 1.0]]), np.array([[0.5]])]) == 16300.0  # 65535/4, 3 digits
+    assert png_depth_scale("relative", [np.array([[0.407]])]) == 40200.0
+    assert png_depth_scale("relative", []) == 256.0

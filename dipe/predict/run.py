@@ -12,8 +12,10 @@ images; ``<video stem>/<frame:06d>`` for a video):
 
 - ``<name>_depth.npy``: (H0,W0) float32 depth at the image's own size (relative or metres, see
   ``predict.json``);
-- ``<name>_depth.png``: the same as a 16-bit PNG, depth x 256 (KITTI's encoding; 0 = none, capped
-  at 65535 / 256 = 256 m);
+- ``<name>_depth.png``: the same as a 16-bit PNG, depth x S, 0 = none: for metric depth S = 256
+  (KITTI's encoding, capped at 65535 / 256 = 256 m); for relative depth S puts four times the
+  first batch's largest depth at 65535, the PNG's whole range for one scale per run (S is
+  ``depth_png_scale`` in ``predict.json``, with the count of pixels capped at 65535);
 - ``<name>_disp.png``: the disparity colour-mapped (``magma``), normalised per frame from its
   minimum to its ``percentile``-th percentile (95, as the authors' figures);
 - a video also gets ``<video stem>_side_by_side.mp4`` (frame | colour-mapped disparity); with
@@ -40,9 +42,26 @@ from dipe.data.images import read_rgb
 from dipe.errors import DipeInputError
 
 __all__ = ["InputItem", "expand_inputs", "iter_frames", "colour_disparity", "depth_to_png16",
-           "PNG_DEPTH_SCALE", "PredictionSummary", "predict_to_folder"]
+           "PNG_DEPTH_SCALE", "png_depth_scale", "PredictionSummary", "predict_to_folder"]
 
 PNG_DEPTH_SCALE = 256.0
+"""Metric depth in the 16-bit PNG: metres x 256 (KITTI's encoding)."""
+RELATIVE_PNG_HEADROOM = 4.0
+"""Relative depth in the 16-bit PNG: 65535 is this many times the first batch's largest depth."""
+
+
+def png_depth_scale(scale: str, first_depths: Sequence[np.ndarray]) -> float:
+    """The factor depth is multiplied by in the 16-bit PNG: :data:`PNG_DEPTH_SCALE` for metric
+    depth; for relative depth the factor (3 significant digits, rounded down) that puts
+    :data:`RELATIVE_PNG_HEADROOM` times the largest depth of ``first_depths`` at 65535."""
+    if scale == "metric" or not len(first_depths):
+        return PNG_DEPTH_SCALE
+    largest = max(float(np.max(d)) for d in first_depths)
+    if not np.isfinite(largest) or largest <= 0:
+        return PNG_DEPTH_SCALE
+    raw = 65535.0 / (RELATIVE_PNG_HEADROOM * largest)
+    digits = 10.0 ** (np.floor(np.log10(raw)) - 2)
+    return float(np.floor(raw / digits) * digits)
 
 
 @dataclass(frozen=True)
@@ -130,9 +149,9 @@ def colour_disparity(disp: np.ndarray, percentile: float = 95.0, cmap: str = "ma
     return (rgba[..., :3] * 255.0 + 0.5).astype(np.uint8)
 
 
-def depth_to_png16(depth: np.ndarray) -> np.ndarray:
-    """(H,W) depth -> (H,W) uint16, depth x 256 rounded, capped at 65535."""
-    return np.clip(np.round(depth * PNG_DEPTH_SCALE), 0, 65535).astype(np.uint16)
+def depth_to_png16(depth: np.ndarray, scale: float = PNG_DEPTH_SCALE) -> np.ndarray:
+    """(H,W) depth -> (H,W) uint16, depth x ``scale`` rounded, capped at 65535."""
+    return np.clip(np.round(depth * scale), 0, 65535).astype(np.uint16)
 
 
 def _write_image(path: Path, image: np.ndarray) -> None:
@@ -194,16 +213,16 @@ class PredictionSummary:
 
 
 def write_frame(out: Path, name: str, image: np.ndarray, depth: np.ndarray, percentile: float,
-                cmap: str, files: bool = True) -> np.ndarray:
-    """Write one frame's ``.npy``, 16-bit PNG and colour-mapped disparity (none of them when not
-    ``files``); returns the colour-mapped disparity."""
+                cmap: str, files: bool = True, png_scale: float = PNG_DEPTH_SCALE) -> np.ndarray:
+    """Write one frame's ``.npy``, 16-bit PNG (depth x ``png_scale``) and colour-mapped disparity
+    (none of them when not ``files``); returns the colour-mapped disparity."""
     colour = colour_disparity(1.0 / depth, percentile, cmap)
     if not files:
         return colour
     base = out / name
     base.parent.mkdir(parents=True, exist_ok=True)
     _write_npy(base.with_name(base.name + "_depth.npy"), depth)
-    _write_image(base.with_name(base.name + "_depth.png"), depth_to_png16(depth))
+    _write_image(base.with_name(base.name + "_depth.png"), depth_to_png16(depth, png_scale))
     _write_image(base.with_name(base.name + "_disp.png"), colour)
     return colour
 
@@ -280,6 +299,8 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
     summary = PredictionSummary(failed=list(missing), ignored=[str(p) for p in ignored],
                                 batch_size=batch_size)
     bar = tqdm(total=_frame_total(items), desc="frames", unit="frame", disable=not progress)
+    png_scale: float | None = None  # set from the first batch (relative depth: its range)
+    clipped = 0
     sinks: dict[str, _SideBySide] = {}
     broken: set[str] = set()  # inputs whose outputs could not be written
     try:
@@ -287,6 +308,8 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
             tick = time.perf_counter()
             depths = predictor.depth([frame for _, _, frame in chunk])
             summary.network_seconds += time.perf_counter() - tick
+            if png_scale is None:
+                png_scale = png_depth_scale(predictor.scale, depths)
             for (item, k, frame), depth in zip(chunk, depths):
                 bar.update(1)
                 if item.name in broken:
@@ -295,8 +318,10 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
                     sinks.pop(name).close()
                 try:
                     video = item.kind == "video"
+                    files = frame_files or not video
                     colour = write_frame(out, f"{item.name}/{k:06d}" if video else item.name, frame, depth,
-                                         percentile, cmap, files=frame_files or not video)
+                                         percentile, cmap, files=files, png_scale=png_scale)
+                    clipped += int(np.count_nonzero(depth * png_scale > 65535)) if files else 0
                     if video and side_by_side:
                         sinks.setdefault(item.name, _SideBySide(out, item)).write(frame, colour)
                 except DataError as err:
@@ -318,7 +343,9 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
         **predictor.metadata(),
         "units": "metres" if predictor.scale == "metric" else
                  "relative (monocular training: one unknown scale per sequence)",
-        "depth_png": f"uint16, depth x {PNG_DEPTH_SCALE:g}, 0 = none",
+        "depth_png": f"uint16, depth x {png_scale or PNG_DEPTH_SCALE:g}, 0 = none",
+        "depth_png_scale": png_scale or PNG_DEPTH_SCALE,
+        "depth_png_capped_pixels": clipped,
         "disparity_colour": {"cmap": cmap, "normalised": f"per frame, min to {percentile:g}th percentile"},
         "video_frame_files": frame_files,
         "speed": summary.speed(),
