@@ -35,3 +35,18 @@ from dipe import kernels as _kernels
 _kernels.pin()
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """``dipe.predict(...)`` (and any other part, ``dipe.evaluate``, ...) after a plain
+    ``import dipe``: the part is imported when first used, so ``import dipe`` stays light."""
+    import importlib
+
+    if name.startswith("_"):
+        raise AttributeError(name)
+    try:
+        return importlib.import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as err:
+        if err.name != f"{__name__}.{name}":
+            raise
+        raise AttributeError(f"module 'dipe' has no attribute {name!r}") from None

@@ -30,7 +30,7 @@ EXAMPLES = """examples:
   python -m dipe dag                                  the pipeline's stages and what each needs
 
 python -m dipe COMMAND --help describes a command's options."""
-FALLBACK_PROFILES = ("smoke", "mini", "paper")
+FALLBACK_PROFILES = ("smoke", "mini", "study", "paper")
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "config": ("dipe.config.cli", "print the resolved configuration of a variant"),
@@ -54,12 +54,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
 def profile_names(params: str | Path = "params.yaml") -> tuple[str, ...]:
     """The profiles ``params`` defines (read without validation; the standard three where the
     file is not there or not readable)."""
-    try:
-        import yaml
+    import yaml
 
+    try:
         names = tuple(str(n) for n in (yaml.safe_load(Path(params).read_text()) or {})["profiles"])
-    except (OSError, KeyError, TypeError, ValueError, ImportError):
-        return FALLBACK_PROFILES
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        return FALLBACK_PROFILES  # a broken file is reported, naming it, when a command reads it
     return names or FALLBACK_PROFILES
 
 

@@ -113,3 +113,19 @@ def test_predict_without_a_checkpoint_says_how_to_get_one(tmp_path):
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert "./run.sh dvc repro train@dipe" in run.stderr
     assert "https://github.com/HalleyJiang/DiPE" in run.stderr and "encoder.pth" in run.stderr
+
+
+def test_a_yaml_syntax_error_in_the_default_params_is_one_line_naming_the_file(tmp_path):
+    text = (REPO / "params.yaml").read_text()
+    broken = text.replace("  dipe:                 {label: DiPE}", "  dipe:                 {label: DiPE", 1)
+    assert broken != text
+    (tmp_path / "params.yaml").write_text(broken)
+    line = next(i for i, row in enumerate(broken.splitlines(), 1) if row.startswith("  dipe:   "))
+    for command in (["config"], ["train", "--variant", "dipe"], ["claims"]):
+        proc = subprocess.run([sys.executable, "-m", "dipe", *command], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120)
+        assert proc.returncode != 0
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1, proc.stderr
+        assert lines[0].startswith("error: params.yaml:") and "not valid YAML" in lines[0]
+        assert f"at line {line}," in lines[0]

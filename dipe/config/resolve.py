@@ -33,6 +33,18 @@ _PROFILE_KEYS = (*PROFILE_SECTIONS, "base")
 _SECTION_CLASSES: dict[str, type] = {name: typing.get_type_hints(Config)[name] for name in SECTIONS}
 
 
+def yaml_error(path: str | Path, err: yaml.YAMLError) -> str:
+    """One line for a YAML syntax error: ``<file>:<line>:<column>: not valid YAML: <problem>``
+    (and where the enclosing construct began), instead of PyYAML's several lines."""
+    mark = getattr(err, "problem_mark", None)
+    where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    context, context_mark = getattr(err, "context", None), getattr(err, "context_mark", None)
+    began = (f" ({context} at line {context_mark.line + 1}, column {context_mark.column + 1})"
+             if context and context_mark is not None else "")
+    return f"{where}: not valid YAML: {problem}{began}"
+
+
 def load_params(path: str | Path = "params.yaml") -> dict:
     """Read ``params.yaml`` as a dict, with a clear error if it is missing or not YAML."""
     path = Path(path)
@@ -41,7 +53,7 @@ def load_params(path: str | Path = "params.yaml") -> dict:
     try:
         params = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+        raise ConfigError(yaml_error(path, err)) from None
     if not isinstance(params, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
     for key in params:
