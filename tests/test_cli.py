@@ -89,7 +89,7 @@ def test_help_does_not_import_the_commands():
 def test_profile_option_lists_the_profiles():
     from dipe.cli import profile_names
 
-    assert profile_names(REPO / "params.yaml") == ("smoke", "mini", "study", "paper")
+    assert profile_names(REPO / "params.yaml") == ("smoke", "mini", "study", "traffic_3x", "traffic_dense", "paper")
     out = subprocess.run([sys.executable, "-m", "dipe", "config", "--help"], cwd=REPO,
                          capture_output=True, text=True, check=True).stdout
     assert "--profile {smoke,mini,study,paper}" in out
