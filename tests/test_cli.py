@@ -92,7 +92,7 @@ def test_profile_option_lists_the_profiles():
     assert profile_names(REPO / "params.yaml") == ("smoke", "mini", "study", "traffic_3x", "traffic_dense", "paper")
     out = subprocess.run([sys.executable, "-m", "dipe", "config", "--help"], cwd=REPO,
                          capture_output=True, text=True, check=True).stdout
-    assert "--profile {smoke,mini,study,paper}" in out
+    assert "--profile {smoke,mini,study,traffic_3x,traffic_dense,paper}" in " ".join(out.split())
 
 
 def test_summary_fits_80_columns_and_quotes_the_tables(tmp_path):
