@@ -114,12 +114,13 @@ profiles:
       benchmark_scale_images: 60
 
   # The study (study/dvc.yaml, `./run.sh repro --study`): mini's world and shared start, each
-  # run 16x as long, past the learning horizon (2,304 steps of batch 4, validated every 144 on 240
-  # validation samples, the rate x0.2 after step 1,584), where the default run's 144 steps leave
-  # the moving vehicles unlearned
+  # run 24x as long (3,456 steps of batch 4, validated every 144 on 240 validation samples, the rate
+  # x0.2 after step 2,448), where the default run's 144 steps leave the moving vehicles unlearned:
+  # on this world 2,304 steps (the rate dropped after 1,584) left even the depth-supervised row's
+  # dissimilarly moving vehicles 13 % too far on validation (experiments/horizon.py; docs/study.md)
   study:
     base: mini
-    train: {epochs: 16, steps_per_epoch: 144, lr_milestones: [11], val_max_samples: 240}
+    train: {epochs: 24, steps_per_epoch: 144, lr_milestones: [17], val_max_samples: 240}
 
   # The dose-response worlds (study.worlds): mini's drives, shared start and the study's length,
   # more of the traffic moving. traffic_dense is the earlier default world's traffic (dissimilarly
