@@ -564,3 +564,18 @@ def test_run_check_rule_by_hand(tmp_path):
     assert check_run("v", tmp_path).status == LEARNED
     (tmp_path / "done.json").write_text("{not json")
     assert "unreadable" in check_run("v", tmp_path).reason
+
+
+def test_our_rows_give_the_resolution_our_run_trained_at(tmp_path, paper):
+    data = write_metrics(tmp_path, "eigen", "dipe", {**eigen_json("dipe"), "input_size": [64, 192]})
+    table = build_table(paper.table("I"), {"dipe": data}, {"dipe": "DiPE"})
+    row = table.row(variant="dipe")
+    assert row.columns["resolution"] == "192x64" and row.paper_columns["resolution"] == "640x192"
+    assert row.columns["train"] == row.paper_columns["train"] == "M"
+    lines = [ln for ln in render_markdown(table).splitlines() if ln.startswith("|")]
+    column = lines[0].split("|").index(" Resolution ")
+    ours = next(i for i, ln in enumerate(lines) if "ours: `dipe`" in ln)
+    assert lines[ours].split("|")[column].strip() == "192×64"
+    assert lines[ours + 1].split("|")[column].strip() == "640×192"  # the paper's, on its line
+    csv_rows = [ln for ln in render_csv(table).splitlines() if ",dipe," in ln]
+    assert "192x64" in csv_rows[0] and "640x192" in csv_rows[1]

@@ -168,8 +168,10 @@ def table_grid(table: Table, paper_only: bool | None = None) -> tuple[list[str],
         rows.append(lead + [label, _ours_label(row)] + columns + _values(table, row, True))
         if _has_paper_values(table, row):
             blank = [""] * len(lead)
-            rows.append(blank + ["", PAPER_ROW] + [""] * len(columns)
-                        + _values(table, row, False))
+            paper = row.paper_columns if row.paper_columns is not None else row.columns
+            printed = [_column_text(c, paper.get(c)) if paper.get(c) != row.columns.get(c) else ""
+                       for c in table.columns]
+            rows.append(blank + ["", PAPER_ROW] + printed + _values(table, row, False))
     return header, rows
 
 
@@ -267,7 +269,9 @@ def render_csv(table: Table) -> str:
             values = []
             for k in keys:
                 values += [num(row.cells[k].paper), "", "", "", "", ""]
-            writer.writerow(base + ["paper", row.variant or ""] + columns + values + [""])
+            paper = row.paper_columns if row.paper_columns is not None else row.columns
+            printed = ["" if paper.get(c) is None else str(paper.get(c)) for c in table.columns]
+            writer.writerow(base + ["paper", row.variant or ""] + printed + values + [""])
     return out.getvalue()
 
 

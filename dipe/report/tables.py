@@ -67,8 +67,9 @@ def seed_statistics(values: Sequence[float | None]) -> tuple[float | None, float
 class TableRow:
     """One row: the paper's ``label``, the ``variant`` reproducing it (None: paper only) with its
     params.yaml ``variant_label``, ``status`` "reproduced" | "missing" | "paper only",
-    ``columns`` (train, resolution, ...), and ``cells`` keyed by metric, or for Table V by
-    ``"<sequence>/<metric>"``."""
+    ``columns`` (train, resolution, ...) of our run (the resolution it was trained at, from its
+    metrics file's ``input_size``; the others as the paper prints them), ``paper_columns`` the
+    paper's, and ``cells`` keyed by metric, or for Table V by ``"<sequence>/<metric>"``."""
 
     label: str
     variant: str | None
@@ -81,6 +82,7 @@ class TableRow:
     note: str | None = None
     dagger: bool = False  # the paper's †: newer results from the respective implementation
     check: RunCheck | None = None  # whether the variant's training learned (dipe.report.runs)
+    paper_columns: Mapping[str, Any] | None = None  # None: the same as ``columns``
 
     @property
     def failed(self) -> bool:
@@ -198,14 +200,25 @@ def _build_rows(table: PaperTable, files: Mapping[str, MetricsFile],
             continue
         data = files[variant].data if variant else None
         cells = _row_cells(table, printed, data, repeat_files.get(variant, []) if variant else [])
+        paper_columns = {c: first.extra.get(c) for c in table.columns}
         rows.append(TableRow(
             label=first.label, variant=variant,
             variant_label=labels.get(variant, variant) if variant else "",
             status=_row_status(variant, data, cells), group=first.group, region=first.region,
-            columns={c: first.extra.get(c) for c in table.columns}, cells=cells,
+            columns=_our_columns(paper_columns, data), cells=cells,
             note=first.note, dagger=bool(first.extra.get("dagger", False)),
-            check=(run_checks or {}).get(variant) if variant else None))
+            check=(run_checks or {}).get(variant) if variant else None, paper_columns=paper_columns))
     return rows
+
+
+def _our_columns(paper: Mapping[str, Any], data: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The row's columns for our run: its training resolution (``input_size`` [h, w] of its
+    metrics file) in place of the paper's; the rest as printed (supervision, frames)."""
+    columns = dict(paper)
+    size = (data or {}).get("input_size")
+    if "resolution" in columns and size:
+        columns["resolution"] = f"{int(size[1])}x{int(size[0])}"
+    return columns
 
 
 def _build_regions(table: PaperTable, files: Mapping[str, MetricsFile]) -> list[RegionInfo]:
