@@ -79,8 +79,11 @@ def add_common(parser: argparse.ArgumentParser, variant: bool = True) -> None:
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; only ``command``'s module is imported (none when it is None: the top-level
     help lists the commands from :data:`COMMANDS` alone)."""
+    from dipe import __version__
+
     parser = argparse.ArgumentParser(prog="python -m dipe", description=DESCRIPTION, epilog=EXAMPLES,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"dipe {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module_name, help_text) in COMMANDS.items():
         command_parser = sub.add_parser(name, help=help_text, description=help_text)

@@ -116,6 +116,11 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu", remedy: str = T
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such checkpoint")
+    with open(path, "rb") as handle:
+        head = handle.read(4)
+    if not (head.startswith(b"PK\x03\x04") or head[:1] == b"\x80"):  # torch.save's zip, or a legacy pickle
+        raise CheckpointError(f"{path}: not a PyTorch checkpoint (torch.save writes a zip archive; this "
+                              f"file begins {head!r}); {remedy}")
     try:
         return torch.load(path, map_location=map_location, weights_only=True)
     except Exception as err:  # torch raises several types for truncated, corrupt or unsafe files

@@ -43,6 +43,9 @@ def test_checkpoint_errors_name_the_file(tmp_path):
         load_checkpoint(tmp_path / "nope.pt")
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="bad.pt: not a PyTorch checkpoint"):
+        load_checkpoint(bad)
+    bad.write_bytes(b"PK\x03\x04 a broken zip")
     with pytest.raises(CheckpointError, match="bad.pt: cannot read this checkpoint"):
         load_checkpoint(bad)
     with pytest.raises(ValueError, match="broken.json: not valid JSON"):
@@ -78,3 +81,16 @@ def test_atomic_writes_keep_the_umasks_mode(tmp_path):
         assert stat.S_IMODE(atomic_write_text(tmp_path / "b.txt", "y").stat().st_mode) == 0o600
     finally:
         os.umask(old)
+
+
+def test_a_text_file_is_not_a_checkpoint_and_is_named_once(tmp_path):
+    from dipe.errors import CheckpointError
+    from dipe.io import load_checkpoint
+
+    path = tmp_path / "notes.txt"
+    path.write_text("hello")
+    with pytest.raises(CheckpointError) as info:
+        load_checkpoint(path, remedy="do X")
+    message = str(info.value)
+    assert message.startswith(f"{path}: not a PyTorch checkpoint") and message.count(str(path)) == 1
+    assert message.endswith("; do X") and "b'hell'" in message

@@ -232,3 +232,50 @@ def test_png_depth_scale_metric_is_kittis_and_relative_uses_the_range():
     assert png_depth_scale("relative", [np.array([[0.2, 1.0]]), np.array([[0.5]])]) == 16300.0  # 65535/4, 3 digits
     assert png_depth_scale("relative", [np.array([[0.407]])]) == 40200.0
     assert png_depth_scale("relative", []) == 256.0
+
+
+def test_subfolders_are_read_with_recursive_and_named_otherwise(tmp_path):
+    from dipe.io import file_sha256
+    from dipe.predict import load_predictor, predict_to_folder
+    from dipe.predict.run import expand_inputs
+
+    path, _ = saved_model(tmp_path)
+    rng = np.random.default_rng(2)
+    root = tmp_path / "shots"
+    (root / "day2").mkdir(parents=True)
+    for name in ("shots/a.png", "shots/day2/b.png"):
+        cv2.imwrite(str(tmp_path / name), rng.integers(0, 256, (40, 60, 3), dtype=np.uint8))
+    items, ignored, _ = expand_inputs([root])
+    assert [i.name for i in items] == ["shots/a"] and ignored == [root / "day2"]
+    items, ignored, _ = expand_inputs([root], recursive=True)
+    assert [i.name for i in items] == ["shots/a", "shots/day2/b"] and ignored == []
+    predictor = load_predictor(path, "cpu")
+    flat = predict_to_folder(predictor, [root], tmp_path / "flat", progress=False)
+    assert "(subfolders are read with --recursive)" in flat.message()
+    deep = predict_to_folder(predictor, [root], tmp_path / "deep", progress=False, recursive=True)
+    assert (tmp_path / "deep" / "shots" / "day2" / "b_depth.npy").is_file() and not deep.ignored
+    meta = json.loads((tmp_path / "deep" / "predict.json").read_text())
+    assert meta["checkpoint_sha256"] == file_sha256(path)  # as an exported model's run records it
+
+
+def test_a_damaged_video_is_reported_without_the_decoders_noise(tmp_path):
+    from dipe.data.errors import DataError
+    from dipe.predict.run import InputItem, iter_frames
+
+    rng = np.random.default_rng(3)
+    video = write_video([rng.integers(0, 256, (48, 64, 3), dtype=np.uint8) for _ in range(30)],
+                        tmp_path / "clip.mp4", fps=10)
+    data = bytearray(video.read_bytes())
+    for i in range(2000, len(data) - 2000, 7):  # scramble the middle of the stream
+        data[i] = (data[i] * 31 + 7) % 256
+    damaged = tmp_path / "damaged.mp4"
+    damaged.write_bytes(bytes(data))
+    code = ("import sys; from pathlib import Path; from dipe.predict.run import InputItem, iter_frames\n"
+            "try:\n    n = sum(1 for _ in iter_frames(InputItem('video', Path(sys.argv[1]), 'd')))\n"
+            "except Exception as err:\n    print(type(err).__name__, err)")
+    proc = subprocess.run([sys.executable, "-c", code, str(damaged)], capture_output=True, text=True, timeout=120)
+    assert proc.stderr == ""  # no FFmpeg "[mpeg4 @ 0x...] header damaged" lines
+    assert proc.stdout.startswith("DataError") and "decoded" in proc.stdout and "of the 30 frames" in proc.stdout
+    assert len(list(iter_frames(InputItem("video", video, "v")))) == 30  # an intact one reads whole
+    with pytest.raises(DataError):
+        list(iter_frames(InputItem("video", damaged, "d")))

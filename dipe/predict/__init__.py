@@ -42,14 +42,14 @@ def _load(checkpoint: str | Path, device: str | None) -> Predictor | ExportedPre
 
 def predict(inputs: Any, checkpoint: str | Path | Predictor | ExportedPredictor, out: str | Path | None = None, *,
             device: str | None = None, percentile: float = 95.0, cmap: str = "magma",
-            progress: bool = False, batch_size: int | None = None) -> list[np.ndarray]:
+            progress: bool = False, batch_size: int | None = None, recursive: bool = False) -> list[np.ndarray]:
     """Depth maps of ``inputs``: a path (image, folder, video), an (H,W,3) uint8 RGB array, or a
     list of those. ``checkpoint``: a path ``load_predictor`` accepts, an exported model (a
     ``.onnx``, or a ``.pt`` with its export JSON beside it), or a loaded (Exported)Predictor.
 
     Returns one (H0,W0) float32 depth per image / video frame, in order. An unreadable or missing
-    input raises a DataError naming it; files of a folder that are not images or videos are named in
-    a warning (in ``predict.json`` with ``out``). With ``out``, the files are written as well (see
+    input raises a DataError naming it; files of a folder that are not images or videos (and its
+    subfolders, unless ``recursive``) are named in a warning (in ``predict.json`` with ``out``). With ``out``, the files are written as well (see
     ``dipe.predict.run``)."""
     from dipe.data.errors import DataError
     from dipe.errors import DipeInputError
@@ -62,7 +62,7 @@ def predict(inputs: Any, checkpoint: str | Path | Predictor | ExportedPredictor,
         if any(isinstance(e, np.ndarray) for e in entries):
             raise DipeInputError("predict: with out=..., give paths (arrays have no names to write)")
         summary = predict_to_folder(predictor, entries, out, percentile=percentile, cmap=cmap,
-                                    progress=progress, keep=True, batch_size=batch_size)
+                                    progress=progress, keep=True, batch_size=batch_size, recursive=recursive)
         if summary.failed:
             raise DataError(summary.message())
         return summary.depths
@@ -74,11 +74,11 @@ def predict(inputs: Any, checkpoint: str | Path | Predictor | ExportedPredictor,
             if isinstance(entry, np.ndarray):
                 yield entry
                 continue
-            items, ignored, missing = expand_inputs([entry])
+            items, ignored, missing = expand_inputs([entry], recursive)
             if missing:
                 raise DataError(f"{missing[0][0]}: {missing[0][1]}")
             if ignored:
-                warnings.warn(f"{entry}: ignored {len(ignored)} file(s) that are not images or videos: "
+                warnings.warn(f"{entry}: ignored {len(ignored)} file(s) or folder(s) that are not images or videos: "
                               + ", ".join(p.name for p in ignored), stacklevel=3)
             for item in items:
                 yield from iter_frames(item)

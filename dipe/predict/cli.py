@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 __all__ = ["add_arguments", "main"]
 
@@ -23,6 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--model", help="an exported depth model (depth.onnx or depth.pt of python -m dipe "
                                         "export, its .json beside it)")
     parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--recursive", action="store_true",
+                        help="read the images and videos of the input folders' subfolders too "
+                             "(outputs under <folder>/<subfolder>/)")
     parser.add_argument("--batch-size", type=int, default=None,
                         help="frames per forward pass (default: sized to the machine's free memory and "
                              "the network input, at most 8 on a CPU and 32 on a GPU)")
@@ -79,8 +83,9 @@ def main(args: argparse.Namespace) -> int:
     predictor = _predictor(args)
     summary = predict_to_folder(predictor, args.inputs, args.out, percentile=args.percentile,
                                 cmap=args.cmap, progress=not args.quiet, side_by_side=not args.no_video,
-                                batch_size=args.batch_size, frame_files=not args.no_frame_files)
-    print(f"{summary.message()}; {predictor.scale} depth; {args.out}/predict.json",
+                                batch_size=args.batch_size, frame_files=not args.no_frame_files,
+                                recursive=args.recursive)
+    print(f"{summary.message()}; {predictor.scale} depth; {Path(args.out) / 'predict.json'}",
           file=sys.stderr if summary.failed else sys.stdout)
     if args.figure:
         from dipe.predict.figure import prediction_figure

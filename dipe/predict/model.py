@@ -28,6 +28,7 @@ import torch
 import torch.nn.functional as F
 
 from dipe.errors import DipeInputError
+from dipe.io import file_sha256
 
 __all__ = ["Predictor", "load_predictor", "resolve_checkpoint", "prepare_batch", "depth_at_sizes"]
 
@@ -130,10 +131,12 @@ def _load_ours(path: Path, device: torch.device) -> Predictor:
     from dipe.nets import build_models
     from dipe.nets.units import depth_scale_factor, is_metric
 
+    from dipe.errors import CheckpointError as UnreadableCheckpoint
+
     try:
-        ckpt = load_checkpoint(path)
-    except Exception as err:  # a truncated or foreign file
-        raise CheckpointError(f"{path}: cannot read this checkpoint: {err}") from None
+        ckpt = load_checkpoint(path, remedy=_HOW_TO_GET_ONE)
+    except UnreadableCheckpoint as err:  # a truncated or foreign file: the message names it
+        raise CheckpointError(str(err)) from None
     if not isinstance(ckpt, dict) or "depth" not in ckpt or "config" not in ckpt:
         raise CheckpointError(f"{path}: not a dipe checkpoint (needs 'depth' and 'config'); for the "
                               "authors' layout pass the folder holding encoder.pth and depth.pth")
@@ -145,7 +148,8 @@ def _load_ours(path: Path, device: torch.device) -> Predictor:
         raise CheckpointError(f"{path}: the depth weights do not fit config.method: {err}") from None
     train = ckpt["config"].get("train") or {}
     scale = "metric" if is_metric(method.supervision) else "relative"
-    info = {"checkpoint": str(path), "layout": "dipe", "supervision": method.supervision,
+    info = {"checkpoint": str(path), "checkpoint_sha256": file_sha256(path), "layout": "dipe",
+            "supervision": method.supervision,
             "variant": ckpt["config"].get("variant"), "profile": ckpt["config"].get("profile"),
             "epoch": int(ckpt.get("epoch", 0)), "step": int(ckpt.get("step", 0))}
     return Predictor(net.to(device).eval(), int(train["height"]), int(train["width"]), device, scale,
@@ -165,6 +169,7 @@ def _load_authors(folder: Path, device: torch.device, height: int | None, width:
         raise CheckpointError(f"{folder / 'encoder.pth'}: records no height/width; give the "
                               "network input size (--height, --width)")
     info = {"checkpoint": str(folder), "layout": "authors (Monodepth2)",
+            "checkpoint_sha256": {name: file_sha256(folder / name) for name in ("encoder.pth", "depth.pth")},
             "supervision": "stereo" if stereo else "mono"}
     return Predictor(models.depth.to(device).eval(), int(height), int(width), device,
                      "metric" if stereo else "relative", STEREO_SCALE_FACTOR if stereo else 1.0, info)

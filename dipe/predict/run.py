@@ -27,6 +27,7 @@ images; ``<video stem>/<frame:06d>`` for a video):
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,8 +74,25 @@ class InputItem:
     name: str
 
 
-def expand_inputs(inputs: Sequence[str | Path]) -> tuple[list[InputItem], list[Path], list[tuple[str, str]]]:
-    """(items, ignored non-image files of the folders, missing inputs as (path, reason)).
+def _folder_items(folder: Path, prefix: str, recursive: bool, items: list[InputItem],
+                  ignored: list[Path]) -> None:
+    """The images and videos of ``folder`` (sorted) as items named ``<prefix>/<stem>``; with
+    ``recursive`` its subfolders' too (``<prefix>/<sub>/<stem>``), else they are ignored."""
+    for child in sorted(folder.iterdir()):
+        if child.is_file() and child.suffix.lower() in IMAGE_EXTENSIONS:
+            items.append(InputItem("image", child, f"{prefix}/{child.stem}"))
+        elif child.is_file() and child.suffix.lower() in VIDEO_EXTENSIONS:
+            items.append(InputItem("video", child, f"{prefix}/{child.stem}"))
+        elif child.is_dir() and recursive:
+            _folder_items(child, f"{prefix}/{child.name}", True, items, ignored)
+        else:
+            ignored.append(child)
+
+
+def expand_inputs(inputs: Sequence[str | Path], recursive: bool = False
+                  ) -> tuple[list[InputItem], list[Path], list[tuple[str, str]]]:
+    """(items, ignored entries of the folders: files that are not images or videos, and
+    subfolders unless ``recursive``; missing inputs as (path, reason)).
 
     Raises a DipeInputError when two inputs would write the same output name."""
     items: list[InputItem] = []
@@ -83,13 +101,7 @@ def expand_inputs(inputs: Sequence[str | Path]) -> tuple[list[InputItem], list[P
     for raw in inputs:
         path = Path(raw)
         if path.is_dir():
-            for child in sorted(path.iterdir()):
-                if child.is_file() and child.suffix.lower() in IMAGE_EXTENSIONS:
-                    items.append(InputItem("image", child, f"{path.name or 'input'}/{child.stem}"))
-                elif child.is_file() and child.suffix.lower() in VIDEO_EXTENSIONS:
-                    items.append(InputItem("video", child, f"{path.name or 'input'}/{child.stem}"))
-                else:
-                    ignored.append(child)
+            _folder_items(path, path.name or "input", recursive, items, ignored)
         elif path.is_file():
             kind = "video" if path.suffix.lower() in VIDEO_EXTENSIONS else "image"
             items.append(InputItem(kind, path, path.stem))
@@ -110,6 +122,8 @@ def iter_frames(item: InputItem) -> Iterator[np.ndarray]:
     if item.kind == "image":
         yield read_rgb(item.path)
         return
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # FFmpeg's decoder noise: a damaged video is reported below
+    expected = _video_info(item.path)[0]
     capture = cv2.VideoCapture(str(item.path))
     if not capture.isOpened():
         raise DataError(f"{item.path}: OpenCV cannot open this video (unsupported codec or not a video)")
@@ -125,9 +139,13 @@ def iter_frames(item: InputItem) -> Iterator[np.ndarray]:
         capture.release()
     if count == 0:
         raise DataError(f"{item.path}: no frame could be read from this video")
+    if expected is not None and count < 0.9 * expected:
+        raise DataError(f"{item.path}: decoded {count} of the {expected} frames its container lists "
+                        f"(damaged after frame {count}); the frames before were written")
 
 
 def _video_info(path: Path) -> tuple[int | None, float]:
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
     capture = cv2.VideoCapture(str(path))
     total = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) if capture.isOpened() else 0
     fps = float(capture.get(cv2.CAP_PROP_FPS)) if capture.isOpened() else 0.0
@@ -206,7 +224,10 @@ class PredictionSummary:
             text += (f" at {speed['frames_per_second']:.1f} frames/s ({speed['network_frames_per_second']:.1f}"
                      f" predicting, batch {self.batch_size})")
         if self.ignored:
-            text += f"; ignored {len(self.ignored)} file(s) that are not images or videos: " + ", ".join(self.ignored)
+            text += (f"; ignored {len(self.ignored)} entr{'y' if len(self.ignored) == 1 else 'ies'} that are not "
+                     "images or videos: " + ", ".join(self.ignored)
+                     + (" (subfolders are read with --recursive)" if any(Path(p).is_dir() for p in self.ignored)
+                        else ""))
         if self.failed:
             text += f"; could not read {len(self.failed)}: " + "; ".join(f"{p} ({r})" for p, r in self.failed)
         return text
@@ -276,7 +297,7 @@ def _frame_total(items: Sequence[InputItem]) -> int | None:
 def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | Path, *,
                       percentile: float = 95.0, cmap: str = "magma", progress: bool = True,
                       side_by_side: bool = True, keep: bool = False, batch_size: int | None = None,
-                      frame_files: bool = True) -> PredictionSummary:
+                      frame_files: bool = True, recursive: bool = False) -> PredictionSummary:
     """Predict every input (see the module docstring) into ``out``, in order, ``batch_size`` frames
     per forward pass (default ``dipe.predict.batch.default_batch_size``; frames of consecutive
     inputs share batches); an input that cannot be read is recorded in the summary (and
@@ -295,7 +316,7 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
         raise DipeInputError(f"batch size = {batch_size}: need at least 1")
     if not side_by_side and not frame_files:
         raise DipeInputError("no side-by-side video and no frame files: a video would write nothing")
-    items, ignored, missing = expand_inputs(inputs)
+    items, ignored, missing = expand_inputs(inputs, recursive)
     summary = PredictionSummary(failed=list(missing), ignored=[str(p) for p in ignored],
                                 batch_size=batch_size)
     bar = tqdm(total=_frame_total(items), desc="frames", unit="frame", disable=not progress)
