@@ -46,13 +46,16 @@ from typing import Any, Callable, Collection, Mapping, Sequence
 
 __all__ = ["PIPELINES", "Pipeline", "study_training_order", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
            "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult", "REPRO_RECORD",
-           "STAGE_TIMES", "record_repro", "stage_times", "run_dvc_timed"]
+           "STAGE_TIMES", "REPRO_HISTORY", "record_repro", "stage_times", "run_dvc_timed"]
 
 LOG_DIR = Path("runs") / "repro-logs"
 LANES_RECORD = LOG_DIR / "lanes.json"
 """Each lane stage's start and seconds (:meth:`LaneResult.record`), written when the lanes finish
 (not written when no lane stage was stale)."""
 REPRO_RECORD = LOG_DIR / "repro.json"
+REPRO_HISTORY = LOG_DIR / "repro-history.jsonl"
+"""Every ``python -m dipe repro`` (one JSON line each, appended, never rewritten): the pipeline,
+its :data:`REPRO_RECORD` entry and the machine and kernels it ran on (``dipe.kernels.machine``)."""
 """The last ``python -m dipe repro`` of each pipeline: when it started, its wall seconds in all and
 per phase (``inputs``: ``dvc repro`` of the pipeline's inputs; ``lanes``; ``rest``), its exit code."""
 STAGE_TIMES = LOG_DIR / "stages.json"
@@ -380,6 +383,20 @@ def record_repro(path: Path, pipeline: str, started: float, seconds: float, phas
             entry["last_with_lanes"] = earlier
     record[pipeline] = entry
     atomic_write_json(path, record)
+    history = path.with_name(REPRO_HISTORY.name)
+    line = {"pipeline": pipeline, **{k: v for k, v in entry.items() if k != "last_with_lanes"},
+            "machine": _machine()}
+    with open(history, "a") as handle:
+        handle.write(json.dumps(line, sort_keys=True) + "\n")
+
+
+def _machine() -> dict[str, Any]:
+    from dipe import kernels
+
+    try:
+        return kernels.machine()
+    except Exception as err:  # the record of a run must not fail on a machine query
+        return {"error": str(err)}
 
 
 def stage_times(lines: Sequence[tuple[float, str]], end: float) -> dict[str, dict[str, float]]:

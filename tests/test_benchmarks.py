@@ -168,6 +168,10 @@ def test_pipeline_times_scrubbed_notebooks_from_the_repro_records(tmp_path, monk
     assert "last that trained: `python -m dipe repro` (default pipeline, started 1970-01-01T00:00:00+00:00): 3600 s" in text
     repro.record_repro(tmp_path / repro.REPRO_RECORD, "default", 6000.0, 100.0, {"inputs": 5.0, "lanes": 90.0}, 0)
     assert "last_with_lanes" not in pipeline.collect(tmp_path, tmp_path / "runs" / "mini")["repro"]["default"]
+    # every run is kept in the history, with the machine it ran on
+    history = [json.loads(line) for line in (tmp_path / repro.REPRO_HISTORY).read_text().splitlines()]
+    assert [h["seconds"] for h in history] == [3600.0, 31.0, 31.0, 100.0]
+    assert all(h["pipeline"] == "default" and "torch_cpu_capability" in h["machine"] for h in history)
 
 
 def test_stage_times_run_from_one_running_line_to_the_next():
