@@ -92,9 +92,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs = collect(args.profile)
     OUT.write_text(json.dumps(runs, indent=1) + "\n")
     for name, entry in runs.items():
-        final = entry["final"]
-        print(f"{name:45s} {entry['status']:8s} {entry['initial']:.3f} -> "
-              + (f"{final:.3f}" if final is not None else "—")
+        initial, final = entry["initial"], entry["final"]
+        print(f"{name:45s} {entry['status']:11s} " + (f"{initial:.3f}" if initial is not None else "—")
+              + " -> " + (f"{final:.3f}" if final is not None else "—")
               + (f"  ({entry['seconds']:.0f} s)" if entry.get("seconds") else ""))
     return 0
 

@@ -125,7 +125,11 @@ def test_a_video_gives_every_frame_and_a_side_by_side_video(tmp_path):
     side = cv2.VideoCapture(str(tmp_path / "out" / "clip_side_by_side.mp4"))
     assert int(side.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
     assert (int(side.get(cv2.CAP_PROP_FRAME_WIDTH)), int(side.get(cv2.CAP_PROP_FRAME_HEIGHT))) == (200, 50)
-    assert json.loads((tmp_path / "out" / "predict.json").read_text())["written"] == {"clip": 5}
+    # H.264 (browsers play it), and predict.json says so
+    fourcc = int(side.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode()
+    assert fourcc in ("avc1", "h264", "H264")
+    meta = json.loads((tmp_path / "out" / "predict.json").read_text())
+    assert meta["written"] == {"clip": 5} and meta["side_by_side_codec"].startswith("H.264")
 
 
 def test_authors_layout_and_the_scale_of_stereo_models(tmp_path):

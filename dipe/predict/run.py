@@ -18,8 +18,9 @@ images; ``<video stem>/<frame:06d>`` for a video):
   ``depth_png_scale`` in ``predict.json``, with the count of pixels capped at 65535);
 - ``<name>_disp.png``: the disparity colour-mapped (``magma``), normalised per frame from its
   minimum to its ``percentile``-th percentile (95, as the authors' figures);
-- a video also gets ``<video stem>_side_by_side.mp4`` (frame | colour-mapped disparity); with
-  ``frame_files=False`` (``--no-frame-files``) that video is all a video writes;
+- a video also gets ``<video stem>_side_by_side.mp4`` (frame | colour-mapped disparity), H.264
+  where imageio-ffmpeg is installed (``predict.json`` names the codec); with ``frame_files=False``
+  (``--no-frame-files``) that video is all a video writes;
 - ``predict.json``: the checkpoint or exported model, its scale ("metric" / "relative"), the
   encodings, the speed (frames per second of the whole run and of prediction alone, the batch
   size), and which inputs were written and which could not be read.
@@ -248,29 +249,67 @@ def write_frame(out: Path, name: str, image: np.ndarray, depth: np.ndarray, perc
     return colour
 
 
-class _SideBySide:
-    """The ``<video>_side_by_side.mp4`` of one video, written to a temporary file and renamed
-    into place when closed after its last frame."""
+VIDEO_CODECS = {"h264": "H.264 (libx264 through imageio-ffmpeg's FFmpeg)",
+                "mp4v": "MPEG-4 Part 2 (OpenCV's mp4v; browsers do not play it)"}
+"""The side-by-side video's codecs: H.264 where imageio-ffmpeg's FFmpeg is installed (it is in
+requirements.txt), else OpenCV's MPEG-4 Part 2."""
 
-    def __init__(self, out: Path, item: InputItem):
+
+def video_codec() -> str:
+    """``h264`` when imageio-ffmpeg (an FFmpeg with libx264) can be imported, else ``mp4v``."""
+    try:
+        import imageio_ffmpeg
+
+        imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # not installed, or its binary missing for this platform
+        return "mp4v"
+    return "h264"
+
+
+class _SideBySide:
+    """The ``<video>_side_by_side.mp4`` of one video (frame | colour-mapped disparity), written to
+    a temporary file and renamed into place when closed after its last frame: H.264 (yuv420p, the
+    size made even) where :func:`video_codec` says so, else OpenCV's mp4v."""
+
+    def __init__(self, out: Path, item: InputItem, codec: str):
         self.final = out / f"{item.name}_side_by_side.mp4"
         self.tmp = out / f".{item.name}_side_by_side.tmp.mp4"
         self.fps = _video_info(item.path)[1]
+        self.codec = codec
         self.writer: Any = None
+
+    def _open(self, width: int, height: int) -> None:
+        self.tmp.parent.mkdir(parents=True, exist_ok=True)
+        if self.codec == "h264":
+            import imageio_ffmpeg
+
+            self.writer = imageio_ffmpeg.write_frames(
+                str(self.tmp), (width, height), fps=self.fps, codec="libx264", pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p", macro_block_size=1, ffmpeg_log_level="error",
+                output_params=["-movflags", "+faststart"])
+            self.writer.send(None)  # start the encoder
+            return
+        self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (width, height))
+        if not self.writer.isOpened():
+            raise DataError(f"{self.final}: OpenCV cannot write an mp4v video here")
 
     def write(self, frame: np.ndarray, colour: np.ndarray) -> None:
         pair = np.concatenate([frame, colour], axis=1)
+        if self.codec == "h264":  # yuv420p needs an even width and height
+            pair = pair[: pair.shape[0] // 2 * 2, : pair.shape[1] // 2 * 2]
         if self.writer is None:
-            self.tmp.parent.mkdir(parents=True, exist_ok=True)
-            self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps,
-                                          (pair.shape[1], pair.shape[0]))
-            if not self.writer.isOpened():
-                raise DataError(f"{self.final}: OpenCV cannot write an mp4v video here")
-        self.writer.write(cv2.cvtColor(pair, cv2.COLOR_RGB2BGR))
+            self._open(pair.shape[1], pair.shape[0])
+        if self.codec == "h264":
+            self.writer.send(np.ascontiguousarray(pair))
+        else:
+            self.writer.write(cv2.cvtColor(pair, cv2.COLOR_RGB2BGR))
 
     def close(self, keep: bool = True) -> None:
         if self.writer is not None:
-            self.writer.release()
+            if self.codec == "h264":
+                self.writer.close()
+            else:
+                self.writer.release()
             if keep:
                 self.tmp.replace(self.final)
             else:
@@ -323,6 +362,7 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
     png_scale: float | None = None  # set from the first batch (relative depth: its range)
     clipped = 0
     sinks: dict[str, _SideBySide] = {}
+    codec, sinks_used = video_codec(), False
     broken: set[str] = set()  # inputs whose outputs could not be written
     try:
         for chunk in batched(_stream(items, summary.failed), batch_size):
@@ -344,7 +384,8 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
                                          percentile, cmap, files=files, png_scale=png_scale)
                     clipped += int(np.count_nonzero(depth * png_scale > 65535)) if files else 0
                     if video and side_by_side:
-                        sinks.setdefault(item.name, _SideBySide(out, item)).write(frame, colour)
+                        sinks.setdefault(item.name, _SideBySide(out, item, codec)).write(frame, colour)
+                        sinks_used = True
                 except DataError as err:
                     broken.add(item.name)
                     summary.written.pop(item.name, None)
@@ -369,6 +410,7 @@ def predict_to_folder(predictor: Any, inputs: Sequence[str | Path], out: str | P
         "depth_png_capped_pixels": clipped,
         "disparity_colour": {"cmap": cmap, "normalised": f"per frame, min to {percentile:g}th percentile"},
         "video_frame_files": frame_files,
+        "side_by_side_codec": VIDEO_CODECS[codec] if sinks_used else None,
         "speed": summary.speed(),
         "written": summary.written,
         "failed": [{"input": p, "reason": r} for p, r in summary.failed],
