@@ -5,6 +5,8 @@
 #   ./run.sh test    # set up .venv if needed, then `pytest` (unit, notebook --nbval, end-to-end)
 #   ./run.sh setup   # only create/refresh the environment
 #   ./run.sh <cmd>   # run any command inside the environment, e.g. ./run.sh dvc metrics show
+#                    # (./run.sh dvc status alone: python -m dipe status, the default pipeline's
+#                    # stale stages and the study's count; any other dvc status goes to DVC)
 # The environment is reused while requirements.txt and pyproject.toml are unchanged.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -42,6 +44,9 @@ case "$cmd" in
   setup) setup ;;
   repro) setup; exec "$VENV/bin/python" -m dipe repro "$@" ;;
   test)  setup; exec "$VENV/bin/python" -m pytest "$@" ;;
-  "")    sed -n '2,8p' "$0"; exit 2 ;;
+  dvc)   setup  # `./run.sh dvc status` alone: the default pipeline's stale stages and the study's count
+         if [ "$*" = "status" ]; then exec "$VENV/bin/python" -m dipe status; fi
+         exec dvc "$@" ;;
+  "")    sed -n '2,10p' "$0"; exit 2 ;;
   *)     setup; exec "$cmd" "$@" ;;
 esac

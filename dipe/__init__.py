@@ -23,7 +23,8 @@ Import rule (who may import whom; keep to it). Every module may import ``dipe.er
   ``photometric``, ``masks``, ``data``, ``evaluate``, ``metrics``.
 - ``dipe.train``: anything above but ``truth``. ``dipe.report``: ``config``, ``io``, ``evaluate``.
 - ``dipe.repro`` (``dvc repro`` with the training stages side by side) and ``dipe.dag`` (the
-  pipeline's graph): only the three above; they run DVC as a process.
+  pipeline's graph): only the three above; they run DVC as a process. ``dipe.status`` (what
+  ``dvc repro`` would run): those two.
 - ``dipe.cli``: everything, imported lazily per subcommand; a part's own ``cli`` (or
   ``*_cli``) module may import ``dipe.cli`` for the shared options.
 

@@ -24,6 +24,7 @@ ALLOWED = {
     "pretrain": {"data", "nets", "geometry", "optim"},
     "repro": set(),
     "dag": set(),
+    "status": {"repro", "dag"},
     "truth": {"geometry", "photometric", "masks", "data", "evaluate", "metrics"},
 }
 # parts that may not import even BASE: the rule's foundations, the pure metric functions, the
