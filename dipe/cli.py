@@ -48,7 +48,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "repro": ("dipe.repro", "dvc repro, with the training stages run side by side (--jobs)"),
     "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
     "dag": ("dipe.dag", "the pipeline's graph in 80 columns, its stages grouped by family"),
-    "status": ("dipe.status", "what dvc repro would run: the default pipeline's stale stages, the study's count"),
+    "status": ("dipe.status", "the stages dvc repro would run, grouped by family"),
 }
 
 
