@@ -63,8 +63,14 @@ def test_the_scorecard_reaches_every_verdict_on_hand_made_metrics(tmp_path):
     assert _verdict(mixed, "table3.outlier") == "inconclusive"
     assert _verdict(better, "table4.dynamic") == "not testable"  # no region metrics at all
     assert _verdict(better, "mechanism.outlier_band") == "not testable"  # no truth
-    # weighted (0.20) against full resolution (0.40): disjoint in its favour -> reproduced
-    assert _verdict(better, "table3.weighted_vs_fullres") == "reproduced"
+    # weighted (0.20) against full resolution (0.40), one run each: the direction, no verdict
+    assert _verdict(better, "table3.weighted_vs_fullres") == "inconclusive"
+    assert "points as claimed; one run per row decides nothing" in next(
+        r.ours for r in better if r.id == "table3.weighted_vs_fullres")
+    # one seed of DiPE and its ablation: disjoint bootstrap intervals decide nothing either
+    single = build_scorecard(_evidence([0.20], [0.30]))
+    row = next(r for r in single if r.id == "table3.outlier")
+    assert row.verdict == "inconclusive" and row.evidence == "single runs" and "points as claimed" in row.ours
     assert len(better) == len(CLAIMS)
     markdown = scorecard_markdown(better, "smoke")
     assert markdown.count("\n| ") == len(CLAIMS) + 1 and "Verdicts:" in markdown
@@ -89,3 +95,28 @@ def test_truth_claims_read_the_mechanism():
     assert _verdict(rows, "mechanism.oncoming_nearer") == "reproduced"
     assert _verdict(rows, "mechanism.similar_farther") == "inconclusive"  # quartiles straddle 1
     assert _verdict(rows, "mechanism.automask_similar") == "reproduced"
+
+
+def _regions(dorn_bias: float, dipe: list[float], ablation: list[float]) -> Evidence:
+    """Region metrics: DiPE and its ablation's dissimilar / dynamic δ<1.25 over seeds, the
+    depth-supervised row's bias."""
+    regions, seeds = {}, {"dipe": [], "baseline2_weighted": []}
+    for seed, (a, b) in enumerate(zip(dipe, ablation)):
+        for variant, value in (("dipe", a), ("baseline2_weighted", b)):
+            name = variant if seed == 0 else f"{variant}_seed{seed}"
+            regions[name] = {"regions": {r: {"metrics": {"a1": value}, "bias": {"median_log_ratio": -0.2}}
+                                         for r in ("dynamic", "dissimilar", "background")}}
+            seeds[variant].append((seed, name))
+    regions["dorn"] = {"regions": {r: {"metrics": {"a1": 0.9}, "bias": {"median_log_ratio": dorn_bias}}
+                                   for r in ("dynamic", "dissimilar", "background")}}
+    return Evidence(metrics={"regions": regions}, seeds=seeds)
+
+
+def test_claims_on_moving_objects_need_rows_that_learned_them():
+    learned = build_scorecard(_regions(0.05, [0.70, 0.72, 0.71], [0.65, 0.66, 0.64]))
+    unlearned = build_scorecard(_regions(0.25, [0.70, 0.72, 0.71], [0.65, 0.66, 0.64]))
+    assert _verdict(learned, "table4.dissimilar") == "reproduced"
+    row = next(r for r in unlearned if r.id == "table4.dissimilar")
+    assert row.verdict == "not testable" and "even the depth-supervised row's dissimilar bias is +0.250" in row.ours
+    assert _verdict(unlearned, "bias.oncoming_closer_without_outlier") == "not testable"
+    assert _verdict(learned, "bias.oncoming_closer_without_outlier") == "reproduced"  # -0.2 in every seed

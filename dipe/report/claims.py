@@ -8,14 +8,20 @@ Verdicts (:data:`VERDICTS`):
 - ``inconclusive``: the interval holds both sides (within the seed spread or the interval);
 - ``not testable``: this profile's results lack a row or a measurement the claim needs.
 
+A claim about a region of moving objects is judged only where the rows have learned that region:
+the depth-supervised (DORN-style) row's bias there (median log ratio) within ±:data:`LEARNED_BIAS`
+on the test split; otherwise it is ``not testable`` and says why (a verdict from rows that still
+see through the moving vehicles would be about the training's length, not the method).
+
 Where the intervals come from, by evidence:
 
 - *seeds*: rows trained with several seeds that share initial weights and data order across
   rows are compared **paired**, seed by seed; the interval is the mean paired difference ± the
   t quantile (95 %, n - 1 degrees of freedom) times its standard error. Two or more pairs needed;
-- *single runs*: one run per row, compared by their bootstrap intervals over test images (or
-  snippets): disjoint intervals decide, overlapping ones are ``inconclusive``. A single run cannot
-  show training noise, so such a verdict is weaker than a seeded one (the table says which);
+- *single runs*: one run per row. A run's bootstrap interval over test images holds no training
+  noise, and a change of seed (or of CPU kernels) moves these rows as far as the claims' effects,
+  so one run per row decides nothing: the scorecard gives the direction the two runs point in
+  (as claimed, or against the claim) and the verdict ``inconclusive``;
 - *truth*: measurements on the synthetic world's truth (``results/metrics/truth``), free of
   training noise; intervals are bootstrap intervals over frames, or the pixel-weighted quartiles
   of the photometric optimum over object instances.
@@ -42,6 +48,10 @@ __all__ = ["VERDICTS", "Claim", "Evidence", "paired_verdict", "interval_verdict"
            "CLAIM_VARIANTS", "merge_scorecards"]
 
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not testable")
+LEARNED_BIAS = 0.10
+"""The rows have learned a region when the depth-supervised row's |bias| there is at most this
+(0.10: within about 10 % of the true depth)."""
+SUPERVISED = "dorn"  # the depth-supervised row whose bias says whether a region is learned
 
 # two-sided 95 % quantiles of Student's t for 1..10 degrees of freedom; beyond, the normal's
 _T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
@@ -210,6 +220,42 @@ def _claim_automask_similar(ev: Evidence) -> tuple[str, str, str]:
     return ours, interval_verdict(auto_i, band_i, -1), "truth"
 
 
+ONE_RUN = "one run per row decides nothing (a seed moves these rows as far)"
+
+
+def _direction(difference: float, expected: int) -> str:
+    """Which way a single run's difference points: as claimed or against the claim."""
+    if difference == 0:
+        return "no difference"
+    return "points as claimed" if (difference > 0) == (expected > 0) else "points against the claim"
+
+
+def learned(ev: Evidence, region: str) -> tuple[bool, str]:
+    """Whether the rows have learned ``region``: the depth-supervised row's |bias| there at most
+    :data:`LEARNED_BIAS` (test split); and the sentence saying so."""
+    bias = ev.value("regions", SUPERVISED, "bias", region)
+    if bias is None:
+        return False, (f"the depth-supervised row ({SUPERVISED}) is not evaluated on the regions, "
+                       f"so whether the rows have learned the {region} region is unknown")
+    if abs(bias) > LEARNED_BIAS:
+        return False, (f"not learned: even the depth-supervised row's {region} bias is {bias:+.3f} "
+                       f"(|bias| > {LEARNED_BIAS:.2f}), so no row has learned that region yet")
+    return True, f"the depth-supervised row's {region} bias {bias:+.3f}"
+
+
+def _if_learned(region: str, measure: Callable[[Evidence], tuple[str, str, str]]
+                ) -> Callable[[Evidence], tuple[str, str, str]]:
+    """``measure``'s row where the rows have learned ``region`` (:func:`learned`), else ``not
+    testable`` with the measurement and the reason."""
+    def claim(ev: Evidence) -> tuple[str, str, str]:
+        ours, verdict, kind = measure(ev)
+        ok, why = learned(ev, region)
+        if ok or verdict == "not testable":
+            return (f"{ours}; {why}" if ok else ours), verdict, kind
+        return f"{ours}; {why}", "not testable", kind
+    return claim
+
+
 def _seeded_claim(protocol: str, a: str, b: str, metric: str, region: str | None,
                   expected: int, what: str) -> Callable[[Evidence], tuple[str, str, str]]:
     """``a`` better than ``b`` (``expected`` the sign of a - b), paired over seeds, falling back
@@ -224,9 +270,9 @@ def _seeded_claim(protocol: str, a: str, b: str, metric: str, region: str | None
         va, vb = ev.value(protocol, a, metric, region), ev.value(protocol, b, metric, region)
         if va is None or vb is None:
             return f"{what}: {a} or {b} not evaluated", "not testable", "single runs"
-        ia, ib = ev.interval(protocol, a, metric, region), ev.interval(protocol, b, metric, region)
-        ours = f"{what}: {a} {va:.3f}{_interval_text(ia)}, {b} {vb:.3f}{_interval_text(ib)}"
-        return ours, interval_verdict(ia, ib, expected), "single runs"
+        ours = (f"{what}: {a} {va:.3f}, {b} {vb:.3f}: {_direction(va - vb, expected)}; "
+                f"{ONE_RUN}")
+        return ours, "inconclusive", "single runs"
     return claim
 
 
@@ -263,14 +309,9 @@ def _claim_weighted_matches_fullres(ev: Evidence) -> tuple[str, str, str]:
     va, vb = ev.value("eigen", a, "abs_rel"), ev.value("eigen", b, "abs_rel")
     if va is None or vb is None:
         return f"{a} or {b} not evaluated", "not testable", "single runs"
-    ia, ib = ev.interval("eigen", a, "abs_rel"), ev.interval("eigen", b, "abs_rel")
-    worse = interval_verdict(ia, ib, +1)  # "reproduced" here would mean weighted is worse
-    verdict = {"reproduced": "contradicted", "contradicted": "reproduced"}.get(worse, "reproduced")
-    if ia is None or ib is None:
-        verdict = "not testable"
-    ours = (f"Eigen abs rel: weighted (dipe) {va:.3f}{_interval_text(ia)}, full resolution "
-            f"({b}) {vb:.3f}{_interval_text(ib)}")
-    return ours, verdict, "single runs"
+    ours = (f"Eigen abs rel: weighted (dipe) {va:.3f}, full resolution ({b}) {vb:.3f}: "
+            f"{'points as claimed' if va <= vb else 'points against the claim'}; {ONE_RUN}")
+    return ours, "inconclusive", "single runs"
 
 
 def _claim_weighted_cheaper(ev: Evidence) -> tuple[str, str, str]:
@@ -306,8 +347,10 @@ def _claim_odometry_robust(ev: Evidence) -> tuple[str, str, str]:
                 disjoint |= interval_verdict(x, y, +1) != "inconclusive"
     if missing:
         return "an odometry row is not evaluated", "not testable", "single runs"
-    verdict = "contradicted" if disjoint else "reproduced"
-    return "ATE of 2 / 3 / 5 frames, " + "; ".join(parts), verdict, "single runs"
+    direction = ("two rows' snippet intervals are disjoint: points against the claim" if disjoint
+                 else "every two rows' snippet intervals overlap: points as claimed")
+    return (f"ATE of 2 / 3 / 5 frames, " + "; ".join(parts) + f": {direction}; {ONE_RUN}",
+            "inconclusive", "single runs")
 
 
 @dataclass(frozen=True)
@@ -340,20 +383,20 @@ CLAIMS: tuple[ClaimSpec, ...] = (
     ClaimSpec("bias.oncoming_closer_without_outlier", "Without outlier masking, oncoming "
               "vehicles are predicted too close", "Sec. I, Fig. 1",
               "median log(scaled prediction / GT) of DiPE w/o Ol. m. on dissimilarly moving "
-              "vehicles below 0", _claim_bias_without_outlier),
+              "vehicles below 0", _if_learned("dissimilar", _claim_bias_without_outlier)),
     ClaimSpec("table4.dynamic", "Outlier masking improves δ<1.25 on dynamic objects (+1.8 %)",
               "Table IV", "δ<1.25 on dynamic objects, DiPE − DiPE w/o Ol. m. above 0",
-              _seeded_claim("regions", "dipe", "baseline2_weighted", "a1", "dynamic", +1,
-                            "dynamic δ<1.25")),
+              _if_learned("dynamic", _seeded_claim("regions", "dipe", "baseline2_weighted", "a1",
+                                                   "dynamic", +1, "dynamic δ<1.25"))),
     ClaimSpec("table4.dissimilar", "Outlier masking improves δ<1.25 on dissimilarly moving "
               "vehicles most (+2.9 %)", "Table IV",
               "δ<1.25 on dissimilarly moving vehicles, DiPE − DiPE w/o Ol. m. above 0",
-              _seeded_claim("regions", "dipe", "baseline2_weighted", "a1", "dissimilar", +1,
-                            "dissimilar δ<1.25")),
+              _if_learned("dissimilar", _seeded_claim("regions", "dipe", "baseline2_weighted", "a1",
+                                                      "dissimilar", +1, "dissimilar δ<1.25"))),
     ClaimSpec("table4.more_on_moving", "Outlier masking helps dissimilarly moving vehicles "
               "more than the background (+2.9 % against +0.3 %)", "Table IV, Sec. I",
               "DiPE's δ<1.25 gain over its ablation on dissimilar minus on background above 0",
-              _claim_more_on_moving),
+              _if_learned("dissimilar", _claim_more_on_moving)),
     ClaimSpec("table3.outlier", "DiPE beats DiPE w/o outlier masking on the Eigen split",
               "Table III (b)", "Eigen abs rel, DiPE − DiPE w/o Ol. m. below 0",
               _seeded_claim("eigen", "dipe", "baseline2_weighted", "abs_rel", None, -1,
@@ -368,8 +411,8 @@ CLAIMS: tuple[ClaimSpec, ...] = (
     ClaimSpec("table4.stereo_vs_mono", "Stereo training (Monodepth2-S) suffers less from "
               "dynamic objects than monocular (Monodepth2-M)", "Table IV, Sec. IV-D",
               "abs rel on dynamic objects, Monodepth2-S − Monodepth2-M below 0",
-              _seeded_claim("regions", "monodepth2_s", "monodepth2_m", "abs_rel", "dynamic", -1,
-                            "dynamic abs rel")),
+              _if_learned("dynamic", _seeded_claim("regions", "monodepth2_s", "monodepth2_m", "abs_rel",
+                                                   "dynamic", -1, "dynamic abs rel"))),
     ClaimSpec("table5.pose_inputs", "DiPE's odometry is robust to the pose network's input "
               "(2, 3 or 5 frames)", "Table V",
               "no two of the three rows' ATE intervals (sequences 09 and 10) disjoint",
@@ -397,12 +440,13 @@ def build_scorecard(evidence: Evidence, claims: Sequence[ClaimSpec] = CLAIMS) ->
 
 
 RULE = ("Verdicts: *reproduced* / *contradicted* when the measurement's 95 % interval lies "
-        "wholly on the claimed / the opposite side; *inconclusive* when it holds both; *not "
-        "testable* where this profile lacks the rows. Intervals: seeds — paired over seeds "
-        "(t interval of the mean difference); single runs — the two rows' bootstrap intervals "
-        "over test images (snippets for odometry), disjoint or not (they hold no training "
-        "noise); truth — bootstrap over frames, or the quartiles over object instances, on the "
-        "world's exact depth and motion; benchmark — both ratios below 1 (medians of repeats).")
+        "wholly on the claimed / the opposite side; *inconclusive* when it holds both, and for "
+        "every comparison of single runs (one run per row decides nothing: their direction is "
+        "given); *not testable* where this profile lacks the rows, or where a claim about moving "
+        "objects meets rows that have not learned them (the depth-supervised row's |bias| on the "
+        f"region above {LEARNED_BIAS:.2f}). Intervals: seeds — paired over seeds (t interval of the "
+        "mean difference); truth — bootstrap over frames, or the quartiles over object instances, "
+        "on the world's exact depth and motion; benchmark — both ratios below 1 (medians of repeats).")
 
 
 def scorecard_markdown(rows: Sequence[Claim], profile: str = "") -> str:
@@ -429,7 +473,7 @@ def scorecard_csv(rows: Sequence[Claim]) -> str:
 
 CLAIM_VARIANTS: dict[str, tuple[str, ...]] = {
     "eigen": ("dipe", "baseline2_weighted", "baseline2_fullres_outlier"),
-    "regions": ("dipe", "baseline2_weighted", "monodepth2_s", "monodepth2_m"),
+    "regions": ("dipe", "baseline2_weighted", "monodepth2_s", "monodepth2_m", "dorn"),
     "odometry": ("odom_dipe_2", "odom_dipe_3", "odom_dipe_5"),
     "cityscapes": ("cs_dipe", "cs_monodepth2", "cs_dipe_no_outlier"),
 }
