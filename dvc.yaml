@@ -510,3 +510,18 @@ stages:
           cache: false
       - results/figures/fig7_qualitative_cityscapes.png:
           cache: false
+
+  # README.md's generated blocks (`python -m dipe report readme`): the headline figures and the
+  # claims, rendered from the tables above and the study's scorecard, so that a rerun on any machine
+  # leaves the README in step with results/ (tests/test_readme.py holds them together). The blocks
+  # are the command's only change to README.md, which stays git's file, not a DVC output.
+  readme:
+    cmd: python -m dipe report readme
+    deps:
+      - dipe/report/readme.py
+      - dipe/report/headline.py
+      - results/tables/claims.csv
+      - results/tables/table_1.csv
+      - results/tables/table_3.csv
+      - results/tables/table_4.csv
+      - results/study/tables/claims.csv
