@@ -50,6 +50,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "dag": ("dipe.dag", "the pipeline's graph in 80 columns, its stages grouped by family"),
     "status": ("dipe.status", "the stages dvc repro would run, grouped by family"),
     "plots": ("dipe.report.plots", "the training curves per row family, on one offline page"),
+    "compare": ("dipe.report.compare", "this checkout's results against the committed ones"),
 }
 
 

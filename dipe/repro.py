@@ -19,7 +19,10 @@ apiece, 9.4 together (README, "Performance"). So on a machine with cores to spar
    stage releases the repository lock while its command runs and takes it back to write
    ``dvc.lock``; ``--single-item``: a lane neither checks nor locks the stages upstream, which
    step 1 or an earlier lane reproduced, and whose outputs another lane's DVC may hold locked);
-4. runs ``dvc repro`` for the rest (the tables' notebooks).
+4. runs ``dvc repro`` for the rest (the tables' notebooks, the README's blocks);
+5. records the machine that made ``results/`` where they changed (``results/machine.json``) and
+   compares them with git ``HEAD``'s (``python -m dipe compare``: a few lines, the full report in
+   ``runs/compare/report.md``).
 
 It is the pipeline ``dvc repro`` runs, with the same stages, commands and ``dvc.lock``; a stage
 whose inputs did not change is skipped, as ``dvc repro`` would. The numbers do not depend on the
@@ -499,7 +502,12 @@ def _reproduce(args: argparse.Namespace, pipeline: Pipeline, phases: dict[str, f
             return 1
     print(f"repro: the rest (dvc repro {pipeline.file})", flush=True)
     rest = _timed(phases, "rest", lambda: run_dvc_timed(_dvc("repro", *options, pipeline.file), STAGE_TIMES))
-    return 1 if rest else 0
+    if rest:
+        return 1
+    # the machine that made results/ (only where they changed) and how they compare with git HEAD's
+    print("repro: these results against the committed ones (python -m dipe compare)", flush=True)
+    subprocess.run([sys.executable, "-m", "dipe", "compare", "--record-machine"])
+    return 0
 
 
 def _run_stale_lanes(stages: Sequence[str], needs: Mapping[str, Collection[str]], jobs: int,
