@@ -28,14 +28,30 @@ loader) <= 1.15 x networks_fwd_bwd. Those steps come first in a training, when t
 is still filling; so ``loader_over_training`` also takes the loader alone (next batch, to the
 device) through one whole training's batches from a fresh dataset, as a training meets them:
 its mean per step (the run's loader time over its steps) against the cached-batch step.
+
+``precision`` (at the ``mini`` size and batch, one thread): the networks' forward and backward
+(depth on the target, pose on each pair) per arithmetic, each in a process of its own since the
+CPU kernels are chosen when torch loads (``dipe.kernels``): fp32 on the pipelines' pinned AVX2
+kernels, and fp32, fp32 channels-last, bf16 autocast and bf16 channels-last on the machine's own
+(``DIPE_KERNELS=native``; ``train.precision``, ``train.channels_last``). Their GFLOP are counted
+(``torch.utils.flop_counter.FlopCounterMode``, forward and backward), not estimated; the achieved
+GFLOP/s is set against the core's peak: fp32 lanes of its widest vector unit the kernels use
+(16 for AVX-512, 8 for AVX2) x 2 (an FMA) x 2 FMA units (assumed: the /proc/cpuinfo flags do not
+say) x its clock (/proc/cpuinfo ``cpu MHz``); bf16's peak is twice fp32's where the CPU has
+AVX512-BF16 (a VDPBF16PS does two multiply-adds per fp32 lane), and not applicable without native
+bf16.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 from typing import Any, Iterator
 
-from benchmarks.common import (SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config, table,
-                               training_epochs)
+from benchmarks.common import (REPO, SCHEMES, Settings, Stopwatch, batch_to_device, median, mini_config,
+                               table, training_epochs)
 
 NAME = "step"
 
@@ -246,12 +262,113 @@ def breakdown(scheme: str, size: dict[str, int], settings: Settings, whole: bool
     return row
 
 
+PRECISIONS = (("fp32, AVX2 kernels (the pipelines')", "fp32", False, "avx2"),
+              ("fp32", "fp32", False, "native"), ("fp32, channels-last", "fp32", True, "native"),
+              ("bf16 autocast", "bf16", False, "native"), ("bf16 autocast, channels-last", "bf16", True, "native"))
+"""(label, train.precision, train.channels_last, DIPE_KERNELS) of the precision rows."""
+FMA_UNITS = 2  # assumed per core: /proc/cpuinfo does not tell
+
+
+def core_peak(kernels_capability: str) -> dict[str, Any]:
+    """The core's peak GFLOP/s for fp32 (and bf16 where native) from the vector width torch's
+    kernels use (``AVX512`` / ``AVX2`` / other), :data:`FMA_UNITS` and /proc/cpuinfo's clock."""
+    from dipe import kernels
+
+    flags = kernels._cpu_flags() or set()
+    lanes = {"AVX512": 16, "AVX2": 8}.get(kernels_capability, 4)
+    ghz = None
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("cpu MHz"):
+                ghz = float(line.split(":")[1]) / 1000.0
+                break
+    except OSError:
+        pass
+    fp32 = lanes * 2 * FMA_UNITS * ghz if ghz else None
+    bf16 = 2 * fp32 if fp32 and kernels_capability == "AVX512" and "avx512_bf16" in flags else None
+    return {"ghz": ghz, "fp32_lanes": lanes, "fma_units": FMA_UNITS, "fp32_gflops": fp32,
+            "bf16_gflops": bf16, "native_bf16": bool({"avx512_bf16", "amx_bf16"} & flags)}
+
+
+def networks_precision(precision: str, channels_last: bool, height: int, width: int, batch: int,
+                       repeats: int) -> dict[str, Any]:
+    """In this process: the networks' forward + backward (depth on the target, pose on each pair)
+    at ``precision``: median CPU seconds over ``repeats`` (one warm-up), the counted GFLOP, the
+    GFLOP/s and the kernels torch runs."""
+    import time
+
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from dipe import kernels
+    from dipe.train.precision import NetworkPrecision
+    from dipe.train.tasks import build_training_module
+
+    torch.set_num_threads(1)
+    cfg = mini_config(f"train.height={height}", f"train.width={width}", f"train.batch_size={batch}")
+    torch.manual_seed(0)
+    net_precision = NetworkPrecision(precision, channels_last)
+    module = build_training_module(cfg.method, weights="scratch", precision=net_precision).train()
+    frames = list(cfg.method.frames)
+    images = torch.rand(batch, len(frames), 3, height, width)
+
+    def step():
+        module.zero_grad(set_to_none=True)
+        disparities = net_precision.run(module.depth, images[:, 0])
+        by_id = {fid: images[:, i] for i, fid in enumerate(frames)}
+        transforms = module.predict_poses(net_precision.wrap(module.pose), by_id, frames, cfg.method.pose_input)
+        surrogate_loss(disparities, transforms).backward()
+
+    counter = FlopCounterMode(display=False)
+    with counter:
+        step()
+    seconds = []
+    for i in range(repeats + 1):
+        start = time.process_time()
+        step()
+        if i:
+            seconds.append(time.process_time() - start)
+    seconds.sort()
+    med = seconds[len(seconds) // 2]
+    gflop = counter.get_total_flops() / 1e9
+    capability = kernels.torch_capability()
+    return {"precision": precision, "channels_last": channels_last, "seconds": med, "gflop": gflop,
+            "gflops_per_s": gflop / med, "torch_cpu_capability": capability,
+            "kernels": kernels.requested(), "peak": core_peak(capability)}
+
+
+def precision_rows(settings: Settings) -> list[dict[str, Any]]:
+    """:data:`PRECISIONS` at the mini size and batch, each in its own process (its kernels)."""
+    size = sizes(settings)[0]
+    rows = []
+    for label, precision, channels_last, kernel_setting in PRECISIONS:
+        code = ("import json, sys; from benchmarks.step import networks_precision; "
+                f"print(json.dumps(networks_precision({precision!r}, {channels_last}, {size['height']}, "
+                f"{size['width']}, {size['batch']}, {settings.reps()})))")
+        env = {k: v for k, v in os.environ.items() if k not in (
+            "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_CBWR", "NPY_DISABLE_CPU_FEATURES", "OPENCV_CPU_DISABLE")}
+        env["DIPE_KERNELS"] = kernel_setting
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                              cwd=str(REPO))
+        if proc.returncode:
+            raise RuntimeError(f"precision row {label!r} failed: {proc.stderr[-2000:]}")
+        row = json.loads(proc.stdout.strip().splitlines()[-1])
+        peak = row["peak"]["bf16_gflops" if precision == "bf16" else "fp32_gflops"]
+        rows.append({"label": label, **size, **row, "peak_gflops": peak,
+                     "share_of_peak": row["gflops_per_s"] / peak if peak else None})
+    base = next(r for r in rows if r["precision"] == "fp32" and r["kernels"] == "native")
+    for row in rows:
+        row["speed_up_over_fp32"] = base["seconds"] / row["seconds"]
+    return rows
+
+
 def run(settings: Settings) -> dict:
     rows = []
     for k, size in enumerate(sizes(settings)):
         for scheme in SCHEMES:
             rows.append(breakdown(scheme, size, settings, whole=(k == 0 and scheme == "weighted")))
     return {"rows": rows, "clock": settings.clock, "threads": settings.threads,
+            "precision": precision_rows(settings),
             "note": " ".join(__doc__.split("\n\n")[2].split())}
 
 
@@ -286,4 +403,22 @@ def report(result: dict) -> str:
                     f"  over one whole training ({t['steps']} steps, the frame cache filling as in a run): loader "
                     f"{loader_s:.3f} s per step "
                     f"({t['loader_overhead']:+.1%} of the cached-batch step) -> {t['ratio_to_networks']:.2f}x")
+    if result.get("precision"):
+        lines.append(precision_report(result["precision"]))
     return "\n".join(lines)
+
+
+def precision_report(rows: list[dict[str, Any]]) -> str:
+    """The precision rows as a table, with the core's peak and whether bf16 is native."""
+    first = rows[0]
+    header = ["networks fwd+bwd", "kernels", "seconds", "GFLOP", "GFLOP/s", "peak GFLOP/s", "share of peak",
+              "speed-up"]
+    body = [[r["label"], r["torch_cpu_capability"], f"{r['seconds']:.3f}", f"{r['gflop']:.1f}",
+             f"{r['gflops_per_s']:.0f}", f"{r['peak_gflops']:.0f}" if r["peak_gflops"] else "n/a",
+             f"{r['share_of_peak']:.0%}" if r["share_of_peak"] else "n/a (no native bf16)",
+             f"{r['speed_up_over_fp32']:.2f}x"] for r in rows]
+    peak = first["peak"]
+    return (f"networks at {first['width']}x{first['height']} batch {first['batch']}, one thread, CPU time "
+            f"(medians); peak: {peak['fma_units']} FMA units (assumed) x 2 x fp32 lanes x "
+            f"{peak['ghz'] or float('nan'):.2f} GHz; native bf16: {'yes' if peak['native_bf16'] else 'no'}\n"
+            + table(body, header))
