@@ -219,15 +219,16 @@ variants:
   monodepth2_m:         {multiscale: full_resolution, masks: [identity_automask, min_reprojection],
                          intrinsics: averaged, label: "Monodepth2-M (our re-implementation)",
                          train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1}}
-  # mini: lr 1e-3 (2e-4 ended where it started, validation abs rel 0.90 -> 0.87: stereo's fixed
-  # baseline puts the first depth map, ~1 m everywhere, 10x too near, and the automask then drops
-  # most pixels; 1e-3 ended at 0.234 / 0.230 over seeds 0 / 1, 6e-4 at 0.245 / 0.208 with steeper
-  # last steps; probes m2s_lr*; experiments/README.md)
+  # mini: trained from scratch, its untrained depth (about 0.2 of its units, 1.1 m, everywhere) is
+  # 10x too near for the fixed stereo baseline: the warp then matches worse than no warp, the
+  # identity automask drops most pixels, and the run fails or not by luck (4 of 5 seeds failed on
+  # the machine's own kernels). Started at depth 1.85 (10 m at the stereo factor 5.4), every seed
+  # learned under both kernel settings (experiments/fragile_rows.py; experiments/README.md); lr 1e-3
   monodepth2_s:         {supervision: stereo, multiscale: full_resolution,
                          masks: [identity_automask, min_reprojection], frames: [0],
                          intrinsics: averaged, label: "Monodepth2-S (our re-implementation)",
                          train: {lr_milestone_fractions: [0.75], lr_gamma: 0.1},
-                         train_by_profile: {mini: {learning_rate: 1.0e-3}}}
+                         train_by_profile: {mini: {learning_rate: 1.0e-3, initial_depth: 1.85}}}
   dorn:                 {supervision: depth, masks: [], frames: [0], label: "DORN-style ordinal regression (our re-implementation)"}
   # Table II: the KITTI depth benchmark split
   benchmark_dipe:       {dataset: kitti_benchmark, label: DiPE}
