@@ -512,7 +512,8 @@ stages:
           cache: false
 
   # README.md's generated blocks (`python -m dipe report readme`): the headline figures and the
-  # claims, rendered from the tables above and the study's scorecard, so that a rerun on any machine
+  # claims, rendered from the tables above (and the study's scorecard, results/study/tables/,
+  # which the study's last stage renders into the README in turn), so that a rerun on any machine
   # leaves the README in step with results/ (tests/test_readme.py holds them together). The blocks
   # are the command's only change to README.md, which stays git's file, not a DVC output.
   readme:
@@ -524,4 +525,3 @@ stages:
       - results/tables/table_1.csv
       - results/tables/table_3.csv
       - results/tables/table_4.csv
-      - results/study/tables/claims.csv

@@ -49,7 +49,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "summary": ("dipe.report.summary", "print the headline numbers from results/tables/"),
     "dag": ("dipe.dag", "the pipeline's graph in 80 columns, its stages grouped by family"),
     "status": ("dipe.status", "the stages dvc repro would run, grouped by family"),
-    "plots": ("dipe.report.plots", "the training curves per row family, on one offline page"),
+    "plots": ("dipe.report.plots_cli", "the training curves per row family, on one offline page"),
     "compare": ("dipe.report.compare", "this checkout's results against the committed ones"),
 }
 

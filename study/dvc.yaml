@@ -206,7 +206,8 @@ stages:
       - results/study/worlds/${item.world}/headline/eigen/${item.variant}_seed${item.seed}.json: {cache: false}
       - results/study/worlds/${item.world}/headline/regions/${item.variant}_seed${item.seed}.json: {cache: false}
 
-  # The study's Table IV, the paired differences DiPE - ablation per seed and their verdicts
+  # The study's Table IV, the paired differences DiPE - ablation per seed and their verdicts, the
+  # dose-response; then README.md's generated blocks (its claims block reads the study's scorecard)
   study_report:
     wdir: ..
     cmd: >-
@@ -214,6 +215,7 @@ stages:
       papermill --no-progress-bar -k python3 notebooks/07_study.ipynb
       results/notebooks/07_study.ipynb -p results_dir results/study
       && python -m dipe.report.scrub results/notebooks/07_study.ipynb
+      && python -m dipe report readme
     deps:
       - notebooks/07_study.ipynb
       - dipe/report

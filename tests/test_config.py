@@ -227,7 +227,7 @@ def test_unknown_top_level_key_and_bad_files(tmp_path):
     with pytest.raises(ConfigError, match=r"unknown key 'variant' at the top level.*did you mean 'variants'\?"):
         load_params(tmp_path / "params.yaml")
     (tmp_path / "bad.yaml").write_text("profile: [unclosed\n")
-    with pytest.raises(ConfigError, match="bad.yaml: not valid YAML"):
+    with pytest.raises(ConfigError, match="bad.yaml:2:1: not valid YAML"):
         load_params(tmp_path / "bad.yaml")
     with pytest.raises(ConfigError, match="missing.yaml: no such parameters file"):
         load_params(tmp_path / "missing.yaml")

@@ -107,7 +107,8 @@ def smoke_repo(tmp_path_factory) -> Path:
                                       for p, names in params["pipeline"]["evaluate"].items()}
     params["pipeline"]["seeds"] = {"variants": [SEEDED_VARIANT], "seeds": [1]}  # seeds as a dimension
     # the study pipeline (study/dvc.yaml, not run here) must still name kept variants
-    params["study"] = {"paired": ["baseline2", "dipe"], "seeds": [0], "single": ["monodepth2_m"]}
+    params["study"] = {"paired": ["baseline2", "dipe"], "seeds": [0], "single": ["monodepth2_m"],
+                       "worlds": {"profiles": [], "seeds": []}}
     params["variants"][ADDED_VARIANT] = {**ADDED_OVERRIDES, "label": "DiPE, u = 1"}
     params["pipeline"]["train"].append(ADDED_VARIANT)
     params["pipeline"]["evaluate"]["eigen"].append(ADDED_VARIANT)

@@ -80,6 +80,7 @@ def test_rows_and_files(tmp_path):
 
 
 def _params(**study):
+    study.setdefault("worlds", {"profiles": [], "seeds": []})
     return {"variants": {"a": {}, "b": {}, "c": {}}, "profiles": {"study": {}, "dense": {}}, "study": study}
 
 
@@ -97,7 +98,7 @@ def test_the_study_block_is_checked():
                        ({"paired": ["a", "b"], "seeds": [0], "sead": 1}, "unknown key 'sead' in study"),
                        ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profiles": ["dens"], "seeds": [0]}},
                         "study.worlds.profiles: unknown profile 'dens'.*dense"),
-                       ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profiles": ["dense"]}},
+                       ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profiles": ["dense"], "seeds": []}},
                         "study.worlds.seeds: expected a list"),
                        ({"paired": ["a", "b"], "seeds": [0], "worlds": {"profile": ["dense"]}},
                         r"study.worlds: expected \{profiles")):

@@ -318,7 +318,7 @@ class _StandInData(torch.utils.data.Dataset):
 @pytest.fixture
 def stand_ins(monkeypatch, tmp_path):
     monkeypatch.setattr(loop, "_training_module",
-                        lambda method, weights, decoder_weights=None: _StandInTask(method, _TinyDepth(), None, None))
+                        lambda method, weights, decoder_weights=None, **_: _StandInTask(method, _TinyDepth(), None, None))
     monkeypatch.setattr(loop, "_datasets", lambda cfg: (_StandInData(10, True), _StandInData(6, False)))
 
     def config(runs: str = "runs", *extra: str):
@@ -431,7 +431,7 @@ import test_train_units as t
 import dipe.train.loop as loop
 from dipe.config import load_config
 from dipe.train import train
-loop._training_module = lambda method, weights, decoder_weights=None: t._StandInTask(method, t._TinyDepth(), None, None)
+loop._training_module = lambda method, weights, decoder_weights=None, **_: t._StandInTask(method, t._TinyDepth(), None, None)
 loop._datasets = lambda cfg: (t._StandInData(12, False), t._StandInData(6, False))
 train(load_config("dipe", "smoke", sys.argv[1:], {params!r}))
 """

@@ -4,9 +4,9 @@
 masking, DiPE); each is trained at every seed of ``study.seeds`` as ``<variant>_seed<N>``
 (:mod:`dipe.config.seeds`), and a seed's two runs share initial weights and data order, so their
 difference is paired. ``study.single`` rows are trained at seed 0 (the oracle mask, references).
-The runs train under the profile ``study`` (``study/dvc.yaml``). ``study.worlds`` (optional): the
-same pair at ``worlds.seeds`` on each of ``worlds.profiles``, profiles with worlds of their own
-(the dose-response). Errors name the key and value.
+The runs train under the profile ``study`` (``study/dvc.yaml``). ``study.worlds``: the same pair at
+``worlds.seeds`` on each of ``worlds.profiles``, profiles with worlds of their own (the
+dose-response; ``{profiles: [], seeds: []}`` for none). Errors name the key and value.
 """
 
 from __future__ import annotations
@@ -75,9 +75,10 @@ def study_runs(params: Mapping[str, Any]) -> Study | None:
     if len(set(names)) != len(names):
         raise ConfigError(f"study: a variant is listed twice in paired + single: {names}")
     seeds = _seeds(block.get("seeds"), "study.seeds")
-    worlds = block.get("worlds") or {}
-    if not isinstance(worlds, Mapping) or set(worlds) - {"profiles", "seeds"}:
-        raise ConfigError(f"study.worlds: expected {{profiles: [...], seeds: [...]}}, got {worlds!r}")
+    worlds = block.get("worlds")
+    if not isinstance(worlds, Mapping) or set(worlds) != {"profiles", "seeds"}:
+        raise ConfigError(f"study.worlds: expected {{profiles: [...], seeds: [...]}} (study/dvc.yaml's "
+                          f"dose-response stages read both; {{profiles: [], seeds: []}} for none), got {worlds!r}")
     profiles = worlds.get("profiles") or []
     known_profiles = list((params.get("profiles") or {}).keys())
     if not isinstance(profiles, list) or len(set(profiles)) != len(profiles):
@@ -85,7 +86,7 @@ def study_runs(params: Mapping[str, Any]) -> Study | None:
     for name in profiles:
         if name not in known_profiles:
             raise ConfigError(f"study.worlds.profiles: unknown profile {name!r}" + suggest(str(name), known_profiles))
-    world_seeds = _seeds(worlds.get("seeds"), "study.worlds.seeds") if profiles else ()
+    world_seeds = _seeds(worlds.get("seeds"), "study.worlds.seeds") if profiles else tuple(worlds.get("seeds") or ())
     return Study(ablation=paired[0], method=paired[1], seeds=seeds, single=tuple(single),
                  worlds=tuple(profiles), world_seeds=world_seeds)
 

@@ -1,4 +1,5 @@
-"""``python -m dipe plots``: the training curves a user compares, on one page that works offline.
+"""The training curves a user compares, on one page that works offline (``python -m dipe plots``,
+``dipe.report.plots_cli``).
 
 ``dvc plots show`` draws every curve of every run as a chart of its own (hundreds) on a page that
 loads its chart library from the internet. Here the runs are overlaid per row family, the rows of
@@ -11,7 +12,6 @@ no JavaScript.
 
 from __future__ import annotations
 
-import argparse
 import base64
 import html
 from pathlib import Path
@@ -19,7 +19,7 @@ from typing import Mapping, Sequence
 
 from dipe.report.curves import curves_figure, figure_png, load_curve
 
-__all__ = ["METRICS", "FAMILIES", "families", "write_page", "add_arguments", "main"]
+__all__ = ["METRICS", "FAMILIES", "families", "write_page"]
 
 METRICS = (("val/abs_rel", "validation abs rel"), ("val/dynamic/abs_rel", "dynamic objects: abs rel"),
            ("val/similar/bias", "similarly moving vehicles: bias (+ too far)"),
@@ -79,38 +79,3 @@ def write_page(groups: Mapping[str, Mapping[str, Path]], out: str | Path, title:
     page = Path(out) / "index.html"
     atomic_write_text(page, "\n".join(parts) + "\n")
     return page
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from dipe.cli import add_common
-
-    add_common(parser, variant=False)
-    parser.add_argument("--study", action="store_true", help="the study's runs (DiPE and its ablation per seed)")
-    parser.add_argument("--out", default=None, help="the page's folder (default: runs/<profile>/plots)")
-
-
-def main(args: argparse.Namespace) -> int:
-    from dipe.config import load_config, load_params, pipeline_training, study_runs
-
-    params = load_params(args.params)
-    cfg = load_config("dipe", args.profile, args.overrides, args.params)
-    if args.study:
-        plan = study_runs(params)
-        profile = "study"
-        pairs = {f"{plan.method} and {plan.ablation}, seed {seed}":
-                 {v: load_config(f"{v}_seed{seed}", profile, params_path=args.params).run_dir
-                  for v in (plan.ablation, plan.method)} for seed in plan.seeds}
-        rows = {f"{variant}, every seed": {run: load_config(run, profile, params_path=args.params).run_dir
-                                           for run in runs} for variant, runs in plan.groups().items()}
-        groups = {**pairs, **rows}
-        title = "dipe: the study's training curves"
-    else:
-        trained = pipeline_training(params)
-        groups = {name: {v: load_config(v, args.profile, params_path=args.params).run_dir for v in variants}
-                  for name, variants in families(trained).items()}
-        title = f"dipe: training curves ({cfg.profile})"
-    out = Path(args.out) if args.out else Path(cfg.resolve_path(cfg.paths.runs)) / (
-        "study" if args.study else cfg.profile) / "plots"
-    page = write_page(groups, out, title)
-    print(f"{page} (open it in a browser; it works offline)")
-    return 0
