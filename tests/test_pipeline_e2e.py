@@ -245,6 +245,39 @@ def test_a_second_repro_right_after_the_first_runs_no_stage(smoke_repo):
     assert (smoke_repo / "dvc.lock").read_bytes() == lock and lanes.read_bytes() == record
 
 
+def test_the_verdicts_do_not_depend_on_the_kernels(smoke_repo, tmp_path):
+    """The claims' rows trained, evaluated and scored again on the machine's own kernels
+    (DIPE_KERNELS=native: other float rounding on an AVX-512 CPU) give the pinned run's verdicts."""
+    from dipe.report.claims import CLAIM_VARIANTS, read_scorecard
+
+    params = yaml.safe_load((smoke_repo / "params.yaml").read_text())
+    results = tmp_path / "results"
+    shutil.copytree(smoke_repo / "results", results)
+    env = {k: v for k, v in _env(smoke_repo).items() if k not in (
+        "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_CBWR", "NPY_DISABLE_CPU_FEATURES", "OPENCV_CPU_DISABLE")}
+    env["DIPE_KERNELS"] = "native"
+    sets = [x for s in (f"paths.runs={tmp_path / 'runs'}", f"paths.results={results}") for x in ("--set", s)]
+
+    def dipe(*args: str) -> None:
+        proc = subprocess.run([sys.executable, "-m", "dipe", *args, *sets], cwd=smoke_repo, env=env,
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+
+    evaluated = params["pipeline"]["evaluate"]
+    for variant in sorted({v for names in CLAIM_VARIANTS.values() for v in names} | set(_seed_runs(params))):
+        base = variant.split("_seed")[0]
+        protocols = [p for p, names in evaluated.items() if base in names]
+        if not protocols or base not in params["pipeline"]["train"]:
+            continue
+        dipe("train", "--variant", variant)
+        dipe("evaluate", "--variant", variant, "--protocol", *protocols, "--quiet")
+    dipe("truth", "--quiet")
+    dipe("claims")
+    pinned = {c.id: c.verdict for c in read_scorecard(smoke_repo / "results" / "tables" / "claims.csv")}
+    native = {c.id: c.verdict for c in read_scorecard(results / "tables" / "claims.csv")}
+    assert native == pinned
+
+
 def test_nothing_to_do_then_a_new_variant_runs_only_its_own_stages(smoke_repo):
     status = _dvc(smoke_repo, "status", "--json", "dvc.yaml")  # the study's pipeline is not run here
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
