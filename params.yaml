@@ -96,8 +96,13 @@ profiles:
       # the shared start: the encoder pretrained on the training split's semantic labels by the
       # `pretrain` stage (python -m dipe pretrain), mini's stand-in for the paper's ImageNet
       weights: runs/mini/pretrain/encoder.pt
-      # no outlier-mask warm-up (outlier_warmup_steps: 0, as the paper): at lr 3e-4 on the
-      # textured world, 3 seeds ended at mean 0.355 without and 0.361 with a 24-step warm-up
+      # the outlier mask switches on after the first epoch (24 steps; the paper and the `paper`
+      # profile: from step 0). From a random decoder the band can keep a run at its start: DiPE
+      # seed 1 stayed at validation abs rel 0.49 for 96 steps and failed (0.49 -> 0.58) on both
+      # kernel settings; with the first 24 or 48 steps unmasked it learned (0.21), as did every seed
+      # tried (experiments/fragile_rows.py; experiments/README.md). The study, 24x as long, trains
+      # as the paper does (profiles.study: 0)
+      outlier_warmup_steps: 24
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
       val_max_samples: 40
@@ -120,7 +125,8 @@ profiles:
   # dissimilarly moving vehicles 13 % too far on validation (experiments/horizon.py; docs/study.md)
   study:
     base: mini
-    train: {epochs: 24, steps_per_epoch: 144, lr_milestones: [17], val_max_samples: 240}
+    train: {epochs: 24, steps_per_epoch: 144, lr_milestones: [17], val_max_samples: 240,
+            outlier_warmup_steps: 0}
 
   # The dose-response worlds (study.worlds): mini's drives, shared start and the study's length,
   # more of the traffic moving. traffic_dense is the earlier default world's traffic (dissimilarly
