@@ -26,8 +26,12 @@ WHAT: dict[str, str] = {
     "step": ("One training step of the mini profile per multi-scale scheme, split into data, the "
              "networks' forward, the objective's forward and backward, the whole backward and Adam; "
              "the objective's share of the compute step (targets: at most 15 %, 25 % at full "
-             "resolution); and the whole weighted step as the trainer runs it, with the real loader "
-             "against a cached batch and against the networks alone (target: at most 1.15x)."),
+             "resolution); the whole weighted step as the trainer runs it, with the real loader "
+             "against a cached batch and against the networks alone (target: at most 1.15x); and the "
+             "networks' forward and backward per arithmetic (`train.precision`, `train.channels_last`; "
+             "fp32 on the pipelines' pinned AVX2 kernels, the others on the machine's own), their "
+             "counted GFLOP, GFLOP/s and share of the core's peak (target: bf16 with channels-last "
+             "at least 1.4x fp32 where the CPU has native bf16)."),
     "loader": ("The data loader: samples per CPU-second in process and per DataLoader worker, "
                "bytes per sample, the move to the device, and one whole mini training's samples in "
                "the trainer's order with and without the frame cache (`data.frame_cache_mib`)."),
