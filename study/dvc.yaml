@@ -1,4 +1,4 @@
-# The study: DiPE against DiPE w/o outlier masking at 4x the default length, five seeds each,
+# The study: DiPE against DiPE w/o outlier masking at 24x the default length, five seeds each,
 # paired by seed, with the oracle mask and two references (params.yaml: `study`, profile
 # `study`). Its own pipeline, apart from the default one: `./run.sh repro --study` (or
 # `dvc repro study/dvc.yaml`) trains what is missing, resuming any run that was interrupted, and
