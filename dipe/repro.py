@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import Any, Callable, Collection, Mapping, Sequence
 
 __all__ = ["PIPELINES", "Pipeline", "study_training_order", "stage_log", "lane_cores", "default_jobs", "train_stages", "lane_stages", "stage_needs", "stages_to_run",
-           "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult", "REPRO_RECORD",
+           "dvc_upstream", "dvc_stale", "run_lanes", "LaneResult", "REPRO_RECORD", "UsageError",
            "STAGE_TIMES", "REPRO_HISTORY", "record_repro", "stage_times", "run_dvc_timed"]
 
 LOG_DIR = Path("runs") / "repro-logs"
@@ -437,10 +437,18 @@ def run_dvc_timed(command: Sequence[str], record: Path) -> int:
     return proc.returncode
 
 
+class UsageError(ValueError):
+    """An argument ``dipe repro`` cannot run with: reported before anything runs, never recorded."""
+
+
 def main(args: argparse.Namespace) -> int:
     name = "study" if args.study else "default"
     started, clock, phases = time.time(), time.perf_counter(), {}
-    code = _reproduce(args, PIPELINES[name], phases)
+    try:
+        code = _reproduce(args, PIPELINES[name], phases)
+    except UsageError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2  # nothing ran: the record keeps the last run
     record_repro(REPRO_RECORD, name, started, time.perf_counter() - clock, phases, code)
     return code
 
@@ -465,8 +473,7 @@ def _reproduce(args: argparse.Namespace, pipeline: Pipeline, phases: dict[str, f
     try:
         shares = lane_cores(cores, jobs)
     except ValueError as err:
-        print(f"error: --jobs {jobs}: {err}", file=sys.stderr)
-        return 2
+        raise UsageError(f"--jobs {jobs}: {err}") from None
 
     print(f"repro: the trainings' inputs (dvc repro {' '.join(pipeline.inputs)})", flush=True)
     if _timed(phases, "inputs", lambda: run_dvc_timed(_dvc("repro", *options, *pipeline.inputs), STAGE_TIMES)):

@@ -207,14 +207,18 @@ def test_a_failing_stage_stops_new_stages_and_is_reported():
     assert {stage: entry["ok"] for stage, entry in result.record().items()} == {"a": True, "b": False}
 
 
-def test_more_lanes_than_cores_is_a_one_line_error(capsys):
+def test_more_lanes_than_cores_is_a_one_line_error_and_no_run(capsys, monkeypatch, tmp_path):
+    import dipe.repro
     from dipe.cli import main
     from dipe.repro import usable_cores
 
+    record = tmp_path / "repro-logs" / "repro.json"
+    monkeypatch.setattr(dipe.repro, "REPRO_RECORD", record)
     too_many = len(usable_cores()) + 1
     assert main(["repro", "--jobs", str(too_many)]) == 2
     err = capsys.readouterr().err
     assert f"--jobs {too_many}" in err and "more lanes than the" in err
+    assert not record.parent.exists()  # an argument error is not a run: nothing recorded
 
 
 def test_the_study_pipeline_has_its_own_lane_stages():
