@@ -24,8 +24,8 @@ import argparse
 import csv
 import json
 import math
-import re
 import subprocess
+import shutil
 import tarfile
 import tempfile
 from dataclasses import dataclass
@@ -33,7 +33,9 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
+from dipe.config.seeds import SEED_RUN
 from dipe.report.results import metric_value
+from dipe.report.tables import seed_statistics
 
 __all__ = ["FIGURES", "Figure", "RowComparison", "load_figures", "seed_spreads", "compare_figures",
            "compare_claims", "expectation", "report_markdown", "summary_lines", "results_digest",
@@ -42,7 +44,6 @@ __all__ = ["FIGURES", "Figure", "RowComparison", "load_figures", "seed_spreads",
 MACHINE_FILE = "machine.json"
 """``<results>/machine.json``: the machine and kernels that made the results, and their digest."""
 SPREAD_FACTOR = 2.0
-_SEED = re.compile(r"^(?P<base>.+)_seed(?P<seed>\d+)$")
 
 
 @dataclass(frozen=True)
@@ -89,15 +90,9 @@ def seed_spreads(figures: Mapping[Figure, float]) -> dict[tuple[str, str, str], 
     (the variant itself as seed 0, ``<variant>_seed<N>`` the others), where it has two or more."""
     groups: dict[tuple[str, str, str], list[float]] = {}
     for figure, value in figures.items():
-        match = _SEED.match(figure.run)
-        base = match["base"] if match else figure.run
-        groups.setdefault((figure.protocol, base, figure.name), []).append(value)
-    out = {}
-    for key, values in groups.items():
-        if len(values) >= 2:
-            mean = sum(values) / len(values)
-            out[key] = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
-    return out
+        groups.setdefault((figure.protocol, _base(figure.run), figure.name), []).append(value)
+    spreads = {key: seed_statistics(values)[1] for key, values in groups.items()}
+    return {key: std for key, std in spreads.items() if std is not None}
 
 
 @dataclass(frozen=True)
@@ -114,8 +109,8 @@ class RowComparison:
 
 
 def _base(run: str) -> str:
-    match = _SEED.match(run)
-    return match["base"] if match else run
+    match = SEED_RUN.match(run)
+    return match["variant"] if match else run
 
 
 def compare_figures(committed: Mapping[Figure, float], ours: Mapping[Figure, float]) -> list[RowComparison]:
@@ -265,20 +260,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from dipe import kernels
-    from dipe.io import atomic_write_text
-
     ours = Path(args.results)
     folders = [("the default pipeline", Path()), ("the study", Path("study"))]
     if args.record_machine:
         for _, sub in folders:
             if (ours / sub / "metrics").is_dir():
                 record_machine(ours / sub)
+    extracted = None
     if Path(args.against).is_dir():
         committed, against = Path(args.against), str(args.against)
     else:
-        committed = extract_ref(args.against, [args.results]) / args.results
-        against = f"git {args.against}"
+        extracted = extract_ref(args.against, [args.results])
+        committed, against = extracted / args.results, f"git {args.against}"
+    try:
+        return _compare(ours, committed, against, folders, args.report)
+    finally:
+        if extracted is not None:
+            shutil.rmtree(extracted, ignore_errors=True)
+
+
+def _compare(ours: Path, committed: Path, against: str, folders: Sequence[tuple[str, Path]],
+             report: str) -> int:
+    from dipe import kernels
+    from dipe.io import atomic_write_text
+
     here = kernels.machine()
     sections = []
     for title, sub in folders:
@@ -292,6 +297,6 @@ def main(args: argparse.Namespace) -> int:
         sections.append(report_markdown(f"{title}: {ours / sub} against {against}", expected, rows, claims))
         print(f"{title}: {expected}")
         print("\n".join(summary_lines(rows, claims)))
-    atomic_write_text(args.report, "\n".join(sections))
-    print(f"full report: {args.report}")
+    atomic_write_text(report, "\n".join(sections))
+    print(f"full report: {report}")
     return 0
