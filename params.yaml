@@ -100,8 +100,8 @@ profiles:
       # profile: from step 0). From a random decoder the band can keep a run at its start: DiPE
       # seed 1 stayed at validation abs rel 0.49 for 96 steps and failed (0.49 -> 0.58) on both
       # kernel settings; with the first 24 or 48 steps unmasked it learned (0.21), as did every seed
-      # tried (experiments/fragile_rows.py; experiments/README.md). The study, 24x as long, trains
-      # as the paper does (profiles.study: 0)
+      # tried (experiments/fragile_rows.py; experiments/README.md). The study's DiPE row too
+      # (variants.dipe); the paper and the `paper` profile mask from step 0
       outlier_warmup_steps: 24
       # validate on 40 of the 152 validation samples, evenly spread (val_fraction 0.1 gave 15)
       val_fraction: 1.0
@@ -125,6 +125,8 @@ profiles:
   # dissimilarly moving vehicles 13 % too far on validation (experiments/horizon.py; docs/study.md)
   study:
     base: mini
+    # outlier_warmup_steps acts on the rows with the outlier mask only: DiPE's own entry
+    # (variants.dipe) sets 24 there, the other rows' runs stand as trained
     train: {epochs: 24, steps_per_epoch: 144, lr_milestones: [17], val_max_samples: 240,
             outlier_warmup_steps: 0}
 
@@ -212,7 +214,11 @@ variants:
   baseline2_fullres_outlier: {multiscale: full_resolution, label: "+ F.r. m.s. + Ol. m."}
   baseline2_outlier:    {multiscale: standard, label: "DiPE w/o Wt. m.s."}
   baseline2_weighted:   {masks: [principled, auto, min_reprojection], label: "DiPE w/o Ol. m."}
-  dipe:                 {label: DiPE}
+  # the study and its worlds: the outlier mask from step 24, as in mini (from step 0 the study's
+  # seed 1 went from validation abs rel 0.51 to 1.32 in its first epoch and never recovered; with
+  # the 24 steps unmasked it reached 0.23; docs/study.md). The study's one row with the outlier mask
+  dipe:                 {label: DiPE, train_by_profile: {study: {outlier_warmup_steps: 24},
+                         traffic_3x: {outlier_warmup_steps: 24}, traffic_dense: {outlier_warmup_steps: 24}}}
   # the masking ceiling (the study): DiPE whose loss leaves out the truth's moving pixels and
   # the pixels hidden in a source view instead of the outlier band; synthetic world only
   dipe_oracle_mask:     {masks: [principled, auto, min_reprojection, oracle], label: "DiPE, oracle mask"}

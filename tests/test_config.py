@@ -107,6 +107,23 @@ def test_train_by_profile_applies_under_its_profile_only(params):
     assert variant_train_by_profile(p, "long", "mini") == {} == variant_train_by_profile(p, "dipe", "smoke")
 
 
+def test_every_study_run_with_the_outlier_mask_waits_as_minis_do(params):
+    """The study's rows with the outlier mask, on its world and on each dose-response world, wait
+    mini's warm-up (from step 0 the study's DiPE seed 1 failed); a new world profile or a new
+    paired row cannot silently go back to step 0."""
+    warmup = resolve(params, "dipe", "mini").train.outlier_warmup_steps
+    study = params["study"]
+    rows = [*study["paired"], *study["single"]]
+    profiles = ["study", *study["worlds"]["profiles"]]
+    checked = 0
+    for profile in profiles:
+        for row in rows:
+            cfg = resolve(params, f"{row}_seed1", profile)
+            if "outlier" in cfg.method.masks:
+                assert cfg.train.outlier_warmup_steps == warmup == 24, (profile, row)
+                checked += 1
+    assert checked == len(profiles)  # DiPE on each: the one study row with the outlier mask
+
 @pytest.mark.parametrize("block, expected", [
     ({"smok": {"epochs": 3}}, r"variants\.dipe\.train_by_profile: 'smok' is not a profile.*did you mean 'smoke'\?"),
     ({"smoke": {"epoch": 3}}, r"unknown key 'epoch' in variants\.dipe\.train_by_profile\.smoke; did you mean 'epochs'\?"),
