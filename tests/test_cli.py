@@ -117,10 +117,11 @@ def test_predict_without_a_checkpoint_says_how_to_get_one(tmp_path):
 
 def test_a_yaml_syntax_error_in_the_default_params_is_one_line_naming_the_file(tmp_path):
     text = (REPO / "params.yaml").read_text()
-    broken = text.replace("  dipe:                 {label: DiPE}", "  dipe:                 {label: DiPE", 1)
+    row_text = "  baseline1:            {multiscale: standard, masks: [], label: Baseline I}"
+    broken = text.replace(row_text, row_text[:-1], 1)
     assert broken != text
     (tmp_path / "params.yaml").write_text(broken)
-    line = next(i for i, row in enumerate(broken.splitlines(), 1) if row.startswith("  dipe:   "))
+    line = next(i for i, row in enumerate(broken.splitlines(), 1) if row.startswith("  baseline1:   "))
     for command in (["config"], ["train", "--variant", "dipe"], ["claims"]):
         proc = subprocess.run([sys.executable, "-m", "dipe", *command], cwd=tmp_path, capture_output=True,
                               text=True, timeout=120)

@@ -177,7 +177,8 @@ def test_a_seed_run_is_trained_evaluated_and_counted_in_its_rows_seed_spread(smo
     assert float(row["abs_rel_seed_mean"]) == pytest.approx(sum(seeds) / 2)
     variants = {r["variant"]: r for r in csv.DictReader(io.StringIO((tables / "variants_eigen.csv").read_text()))}
     seeded = variants[f"{SEEDED_VARIANT}_seed1"]
-    assert seeded["role"] == f"seed replicate of `{SEEDED_VARIANT}`" and seeded["overrides"] == "train: {seed: 1}"
+    # the variant's own params.yaml overrides (dipe's: train_by_profile), then the seed's
+    assert seeded["role"] == f"seed replicate of `{SEEDED_VARIANT}`" and seeded["overrides"].endswith("train: {seed: 1}")
 
 
 def test_every_table_has_reproduced_and_reported_values(smoke_repo):

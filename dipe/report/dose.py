@@ -153,6 +153,8 @@ def bias_curves_figure(worlds: Mapping[str, Mapping[str, Sequence[str | Path]]],
 
 
 def _phrase(row: Mapping[str, Any]) -> str:
+    if row["mean"] is None:
+        return "not measured yet (no seed with both runs learned)"
     interval = "" if row["low"] is None else f" [{row['low']:+.3f}, {row['high']:+.3f}]"
     return f"{row['mean']:+.3f}{interval} ({row['verdict']}, DiPE better in {row['better']} of {row['n']} seeds)"
 
