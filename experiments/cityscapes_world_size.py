@@ -42,11 +42,11 @@ sys.path.insert(0, str(REPO))
 import fragile_rows  # noqa: E402
 
 ROW = "cs_dipe_no_outlier"
-WORLDS = {"mini": ("data/synthetic/mini", "rerun"), "probe": ("data/synthetic/cs_probe", "probe30")}
-INTRINSICS = {"nominal": "", "calibrated": "_calib"}
-TAGS = {tag + suffix: (world, intrinsics) for world, (_, tag) in WORLDS.items()
-        for intrinsics, suffix in INTRINSICS.items()}
-TAGS["calib"] = TAGS.pop("rerun_calib")
+WORLDS = {"mini": "data/synthetic/mini", "probe": "data/synthetic/cs_probe"}
+INTRINSICS = ("nominal", "calibrated")
+TAGS = {"rerun": ("mini", "nominal"), "calib": ("mini", "calibrated"),
+        "probe30": ("probe", "nominal"), "probe30_calib": ("probe", "calibrated")}
+"""A run's tag: (the world it trained on, its camera matrix)."""
 SCORES = REPO / "runs" / "fragile" / "cs_eval"
 OUT = REPO / "experiments" / "results" / "cityscapes_world_size.json"
 
@@ -67,7 +67,7 @@ def trained_runs() -> list[tuple[str, int, Path]]:
 
 
 def train(world: str, intrinsics: str, seeds: Sequence[int]) -> int:
-    root = WORLDS[world][0]
+    root = WORLDS[world]
     return max(fragile_rows.train(ROW, seed, "avx2", "mini", [f"data.root={root}",
                                   f"method.intrinsics={intrinsics}"], tag_of(world, intrinsics), None)
                for seed in seeds)
@@ -78,7 +78,7 @@ def evaluate() -> int:
     codes = []
     for tag, seed, folder in trained_runs():
         intrinsics = TAGS[tag][1]
-        for tested, (root, _) in WORLDS.items():
+        for tested, root in WORLDS.items():
             out = SCORES / f"{tag}_seed{seed}_on_{tested}"
             if (out / "metrics" / "cityscapes" / f"{ROW}_seed{seed}.json").is_file():
                 continue
