@@ -22,7 +22,8 @@ defines cx = 1096.98 of 2048, 0.536, and leaves it unused) and with each image's
 
 Runs: ``runs/fragile/cs_dipe_no_outlier_seed<N>_<tag>_avx2`` (``fragile_rows.py``'s layout; the
 tag ``rerun`` on mini's world, ``probe30`` on the probe, ``_calib`` appended for calibrated); scores under ``runs/fragile/cs_eval``;
-the report goes to ``experiments/results/cityscapes_world_size.json``.
+the report goes to ``experiments/results/cityscapes_world_size.json``, whose rows of runs that are
+no longer here are kept (a world that is not here is not scored).
 """
 
 from __future__ import annotations
@@ -79,6 +80,9 @@ def evaluate() -> int:
     for tag, seed, folder in trained_runs():
         intrinsics = TAGS[tag][1]
         for tested, root in WORLDS.items():
+            if not (REPO / root).is_dir():
+                print(f"evaluate: {root} is not here; {tag}_seed{seed} is not scored on the {tested} world")
+                continue
             out = SCORES / f"{tag}_seed{seed}_on_{tested}"
             if (out / "metrics" / "cityscapes" / f"{ROW}_seed{seed}.json").is_file():
                 continue
@@ -91,10 +95,11 @@ def evaluate() -> int:
 
 
 def report() -> dict:
+    """The rows of every finished run here, over the report's earlier rows (runs not here keep theirs)."""
     from dipe.report.curves import load_curve
     from dipe.report.runs import check_run
 
-    rows = {}
+    rows = json.loads(OUT.read_text()) if OUT.is_file() else {}
     for tag, seed, folder in trained_runs():
         trained, intrinsics = TAGS[tag]
         run_dir = folder / "mini" / f"{ROW}_seed{seed}"
@@ -106,6 +111,7 @@ def report() -> dict:
         swing = max(abs(b - a) for a, b in zip(late, late[1:])) if len(late) > 1 else None
         entry = {"world": trained, "intrinsics": intrinsics, "seed": seed, "status": check.status, "val_curve": curve,
                  "largest_late_swing": swing, "test": {}}
+        earlier = rows.get(f"{tag}_seed{seed}", {}).get("test", {})
         for tested in WORLDS:
             path = SCORES / f"{tag}_seed{seed}_on_{tested}" / "metrics" / "cityscapes" / f"{ROW}_seed{seed}.json"
             if path.is_file():
@@ -115,6 +121,8 @@ def report() -> dict:
                     region: regions[region]["metrics"]["abs_rel"] for region in ("background", "objects")},
                     **{f"{region}_bias": regions[region]["bias"]["median_log_ratio"]
                        for region in ("background", "objects")}}
+            elif tested in earlier and earlier[tested] and entry["val_curve"] == rows[f"{tag}_seed{seed}"]["val_curve"]:
+                entry["test"][tested] = earlier[tested]  # the same run, scored before on a world not here now
         rows[f"{tag}_seed{seed}"] = entry
     return rows
 
