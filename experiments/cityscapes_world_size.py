@@ -111,7 +111,9 @@ def report() -> dict:
         swing = max(abs(b - a) for a, b in zip(late, late[1:])) if len(late) > 1 else None
         entry = {"world": trained, "intrinsics": intrinsics, "seed": seed, "status": check.status, "val_curve": curve,
                  "largest_late_swing": swing, "test": {}}
-        earlier = rows.get(f"{tag}_seed{seed}", {}).get("test", {})
+        name = f"{tag}_seed{seed}"
+        previous = rows.get(name, {})
+        same_run = previous.get("val_curve") == curve
         for tested in WORLDS:
             path = SCORES / f"{tag}_seed{seed}_on_{tested}" / "metrics" / "cityscapes" / f"{ROW}_seed{seed}.json"
             if path.is_file():
@@ -121,9 +123,9 @@ def report() -> dict:
                     region: regions[region]["metrics"]["abs_rel"] for region in ("background", "objects")},
                     **{f"{region}_bias": regions[region]["bias"]["median_log_ratio"]
                        for region in ("background", "objects")}}
-            elif tested in earlier and earlier[tested] and entry["val_curve"] == rows[f"{tag}_seed{seed}"]["val_curve"]:
-                entry["test"][tested] = earlier[tested]  # the same run, scored before on a world not here now
-        rows[f"{tag}_seed{seed}"] = entry
+            elif same_run and previous.get("test", {}).get(tested):
+                entry["test"][tested] = previous["test"][tested]  # scored before on a world not here now
+        rows[name] = entry
     return rows
 
 
